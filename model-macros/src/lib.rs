@@ -1,0 +1,3 @@
+//! # model-macros
+//!
+//! The `model!` proc-macro.

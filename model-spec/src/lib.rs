@@ -1,0 +1,4 @@
+//! # model-spec
+//!
+//! The spec data model and the symbolic engine of shimmy.
+#![warn(missing_docs)]

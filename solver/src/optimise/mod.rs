@@ -1,0 +1,1 @@
+//! Optimisers: pattern search, Nelder–Mead, Clarabel refinement and least-squares calibration.
