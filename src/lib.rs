@@ -2,3 +2,9 @@
 //!
 //! The Fokker 100 main-landing-gear model, the paper's study and its report.
 #![warn(missing_docs)]
+
+pub mod gear;
+pub mod hand;
+pub mod params_io;
+pub mod report;
+pub mod study;

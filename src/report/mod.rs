@@ -1,0 +1,1 @@
+//! Report output: tables, CSV, JSON and SVG figures (under construction).
