@@ -1,1 +1,524 @@
-//! (under construction)
+//! The Fokker 100 main-gear model written by hand from MODEL.md's equations 6–10.
+//!
+//! This is the independent reference the generated models are checked against (to 1e-12) and
+//! benchmarked against. Nothing here is derived: every coefficient is typed from the equations.
+//!
+//! With q = (ψ, η, φ), the mechanical equations 6–8 read M q̈ + C q̇ + K q + t α + d ε = 0 with
+//!
+//! ```text
+//! M = | I_ψtot     m₁ e f_a            0       |     G = 2 I_yb Ω,  Ω = V / r
+//!     | m₁ e f_a   m_f + I_φ f_a′²     I_φ f_a′|
+//!     | 0          I_φ f_a′            I_φ     |
+//!
+//! C = | c_ψ        −G f_a′             −G  |     K = | k_ψ  0                         0               |
+//!     | G f_a′     2 m_f ζ_n τ₁         0  |         | 0    τ₁² m_f + ½k_v s² f_a′²    ½k_v s² f_a′     |
+//!     | G          0                   c_φ |         | 0    ½k_v s² f_a′              k_φ + ½k_v s²   |
+//!
+//! t = (2(e C_Fα + C_Mα), 2 C_Fα (f_a + r f_a′), 2 r C_Fα)ᵀ,   d = (−k_ψ, 0, 0)ᵀ
+//! ```
+//!
+//! (F_d = k_ψ(ψ − ε) from eq. 10 puts k_ψ ψ in K and −k_ψ ε in d.) The tyre (eq. 9):
+//! σ α̇ = V (ψ − α) + (f_a + r f_a′) η̇ + r φ̇ + (e − a) ψ̇. The device (eq. 10):
+//! b ε̈ + c ε̇ + k ε = k_ψ (ψ − ε), with b = 0 for the default damper and S1 (ε first-order).
+
+use nalgebra::{DMatrix, Matrix3, SMatrix, SVector, Vector3};
+use solver::{LinearModel, OdeModel, StateNames};
+use std::fmt;
+
+/// The device layouts of the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Layout {
+    /// The default shimmy damper: spring ∥ damper with k = 1.85e5, c = 7.40e3.
+    Default,
+    /// Layout S1: spring ∥ damper (optimised values).
+    S1,
+    /// Layout S2: spring ∥ damper ∥ inerter.
+    S2,
+}
+
+impl Layout {
+    /// All layouts, in the paper's order.
+    pub const ALL: [Layout; 3] = [Layout::Default, Layout::S1, Layout::S2];
+
+    /// The command-line name of the layout.
+    pub fn name(self) -> &'static str {
+        match self {
+            Layout::Default => "default",
+            Layout::S1 => "s1",
+            Layout::S2 => "s2",
+        }
+    }
+
+    /// Whether the device has an inerter (and ε is then a second-order coordinate).
+    pub fn has_inerter(self) -> bool {
+        self == Layout::S2
+    }
+}
+
+impl fmt::Display for Layout {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// State names of the default and S1 layouts (8 states, ε first-order).
+pub const STATE_NAMES_S1: [&str; 8] = [
+    "psi", "eta", "phi", "d_psi", "d_eta", "d_phi", "alpha", "eps",
+];
+/// State names of the S2 layout (9 states, ε second-order).
+pub const STATE_NAMES_S2: [&str; 9] = [
+    "psi", "eta", "phi", "eps", "d_psi", "d_eta", "d_phi", "d_eps", "alpha",
+];
+
+/// The state names of `layout`, in state-vector order.
+pub fn state_names(layout: Layout) -> &'static [&'static str] {
+    match layout {
+        Layout::Default | Layout::S1 => &STATE_NAMES_S1,
+        Layout::S2 => &STATE_NAMES_S2,
+    }
+}
+
+/// Every parameter of MODEL.md, by its MODEL.md name (SI units, angles in rad).
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GearParams {
+    /// Total torsional-yaw moment of inertia I_ψtot [kg m²].
+    pub I_psi_tot: f64,
+    /// Unsprung mass m₁ [kg].
+    pub m1: f64,
+    /// Mechanical trail e [m].
+    pub e: f64,
+    /// Distance between the two wheels s [m].
+    pub s: f64,
+    /// Lateral mode shape at the bottom of the leg f_a [–].
+    pub f_a: f64,
+    /// Slope of the lateral mode shape f_a′ [1/m].
+    pub f_a1: f64,
+    /// Torsional-roll moment of inertia I_φ [kg m²].
+    pub I_phi: f64,
+    /// Modal mass of the hanging gear m_f [kg].
+    pub m_f: f64,
+    /// Polar moment of inertia of wheel, tyre and brake I_yb [kg m²].
+    pub I_yb: f64,
+    /// Loaded tyre radius r [m].
+    pub r: f64,
+    /// Lateral force slope per tyre C_Fα [N/rad].
+    pub C_Fa: f64,
+    /// Aligning moment slope per tyre C_Mα [N m/rad].
+    pub C_Ma: f64,
+    /// Relaxation length σ [m].
+    pub sigma: f64,
+    /// Half contact length a [m].
+    pub a: f64,
+    /// Static vertical load per tyre F_z0 [N].
+    pub F_z0: f64,
+    /// Torsional-yaw damping c_ψ [N m s/rad].
+    pub c_psi: f64,
+    /// Torsional-roll damping c_φ [N m s/rad].
+    pub c_phi: f64,
+    /// Vertical tyre stiffness k_v [N/m].
+    pub k_v: f64,
+    /// Overall torsional-yaw structural stiffness k_ψ [N m/rad].
+    pub k_psi: f64,
+    /// Torsional-roll structural stiffness k_φ [N m/rad].
+    pub k_phi: f64,
+    /// First lateral natural frequency τ₁ as an angular frequency [rad/s] (MODEL.md).
+    pub tau1: f64,
+    /// Relative damping of the lateral mode ζ_n [–].
+    pub zeta_n: f64,
+    /// Forward speed V [m/s].
+    pub V: f64,
+    /// Device spring k [N m/rad].
+    pub k: f64,
+    /// Device damper c [N m s/rad].
+    pub c: f64,
+    /// Device inerter b [kg m²] (S2 only).
+    pub b: f64,
+}
+
+impl Default for GearParams {
+    /// MODEL.md's Table 1, the identified starting point (`shared/starting-point.json`, full
+    /// precision) and the default device; b = 0.
+    fn default() -> Self {
+        GearParams {
+            I_psi_tot: 72.2315939306741,
+            m1: 576.5521712695502,
+            e: 0.02874251606728535,
+            s: 0.642528634834501,
+            f_a: 1.0,
+            f_a1: 1.4591492732145386,
+            I_phi: 47.00753974592669,
+            m_f: 312.0948735740018,
+            I_yb: 11.16082918724466,
+            r: 0.4355591430560425,
+            C_Fa: 2202852.925700785,
+            C_Ma: 10455.297663074214,
+            sigma: 0.3732179389176278,
+            a: 0.16414752532582938,
+            F_z0: 80044.53702872767,
+            c_psi: 1.06e3,
+            c_phi: 540.0,
+            k_v: 8.64e5,
+            k_psi: 6.45e5,
+            k_phi: 2.15e6,
+            tau1: 72.0,
+            zeta_n: 0.05,
+            V: 50.0,
+            k: 1.85e5,
+            c: 7.40e3,
+            b: 0.0,
+        }
+    }
+}
+
+/// A parameter value the hand-written model cannot use.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum HandParamError {
+    /// The value is NaN or infinite.
+    #[error("parameter '{name}' is not finite ({value})")]
+    NotFinite {
+        /// The parameter's name.
+        name: &'static str,
+        /// The offending value.
+        value: f64,
+    },
+    /// The value must be strictly positive.
+    #[error("parameter '{name}' must be positive, got {value}")]
+    NotPositive {
+        /// The parameter's name.
+        name: &'static str,
+        /// The offending value.
+        value: f64,
+    },
+    /// The coupled ψ–η–φ mass matrix is singular.
+    #[error("the psi-eta-phi mass matrix is singular for these parameters")]
+    SingularMass,
+}
+
+impl GearParams {
+    /// `(name, value)` for every parameter, in MODEL.md's order.
+    pub fn values(&self) -> [(&'static str, f64); 26] {
+        [
+            ("I_psi_tot", self.I_psi_tot),
+            ("m1", self.m1),
+            ("e", self.e),
+            ("s", self.s),
+            ("f_a", self.f_a),
+            ("f_a1", self.f_a1),
+            ("I_phi", self.I_phi),
+            ("m_f", self.m_f),
+            ("I_yb", self.I_yb),
+            ("r", self.r),
+            ("C_Fa", self.C_Fa),
+            ("C_Ma", self.C_Ma),
+            ("sigma", self.sigma),
+            ("a", self.a),
+            ("F_z0", self.F_z0),
+            ("c_psi", self.c_psi),
+            ("c_phi", self.c_phi),
+            ("k_v", self.k_v),
+            ("k_psi", self.k_psi),
+            ("k_phi", self.k_phi),
+            ("tau1", self.tau1),
+            ("zeta_n", self.zeta_n),
+            ("V", self.V),
+            ("k", self.k),
+            ("c", self.c),
+            ("b", self.b),
+        ]
+    }
+
+    /// Checks what the layout's equations need: every value finite; inertias, masses, σ, V, r
+    /// and F_z0 positive; c positive when ε is first-order (it divides ε̇), b positive for S2.
+    pub fn validate(&self, layout: Layout) -> Result<(), HandParamError> {
+        for (name, value) in self.values() {
+            if !value.is_finite() {
+                return Err(HandParamError::NotFinite { name, value });
+            }
+        }
+        let mut positive = vec![
+            ("I_psi_tot", self.I_psi_tot),
+            ("I_phi", self.I_phi),
+            ("m_f", self.m_f),
+            ("sigma", self.sigma),
+            ("V", self.V),
+            ("r", self.r),
+            ("F_z0", self.F_z0),
+        ];
+        positive.push(if layout.has_inerter() {
+            ("b", self.b)
+        } else {
+            ("c", self.c)
+        });
+        for (name, value) in positive {
+            if value <= 0.0 {
+                return Err(HandParamError::NotPositive { name, value });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The mechanical matrices of equations 6–8 (see the module docs).
+struct Mechanics {
+    m: Matrix3<f64>,
+    c: Matrix3<f64>,
+    k: Matrix3<f64>,
+    tyre: Vector3<f64>,
+    device: Vector3<f64>,
+}
+
+fn mechanics(p: &GearParams) -> Mechanics {
+    let omega = p.V / p.r;
+    let g = 2.0 * p.I_yb * omega;
+    let coupling = p.m1 * p.e * p.f_a;
+    let roll = 0.5 * p.k_v * p.s * p.s;
+    Mechanics {
+        m: Matrix3::new(
+            p.I_psi_tot,
+            coupling,
+            0.0,
+            coupling,
+            p.m_f + p.I_phi * p.f_a1 * p.f_a1,
+            p.I_phi * p.f_a1,
+            0.0,
+            p.I_phi * p.f_a1,
+            p.I_phi,
+        ),
+        c: Matrix3::new(
+            p.c_psi,
+            -g * p.f_a1,
+            -g,
+            g * p.f_a1,
+            2.0 * p.m_f * p.zeta_n * p.tau1,
+            0.0,
+            g,
+            0.0,
+            p.c_phi,
+        ),
+        k: Matrix3::new(
+            p.k_psi,
+            0.0,
+            0.0,
+            0.0,
+            p.tau1 * p.tau1 * p.m_f + roll * p.f_a1 * p.f_a1,
+            roll * p.f_a1,
+            0.0,
+            roll * p.f_a1,
+            p.k_phi + roll,
+        ),
+        tyre: Vector3::new(
+            2.0 * (p.e * p.C_Fa + p.C_Ma),
+            2.0 * p.C_Fa * (p.f_a + p.r * p.f_a1),
+            2.0 * p.r * p.C_Fa,
+        ),
+        device: Vector3::new(-p.k_psi, 0.0, 0.0),
+    }
+}
+
+/// The state matrix A of `layout`, states ordered as [`state_names`].
+///
+/// Returns an error if a parameter is unusable (see [`GearParams::validate`]).
+pub fn state_matrix(p: &GearParams, layout: Layout) -> Result<DMatrix<f64>, HandParamError> {
+    Ok(match layout {
+        Layout::Default | Layout::S1 => {
+            let m = FokkerS1::new(p)?;
+            DMatrix::from_iterator(8, 8, m.a.iter().copied())
+        }
+        Layout::S2 => {
+            let m = FokkerS2::new(p)?;
+            DMatrix::from_iterator(9, 9, m.a.iter().copied())
+        }
+    })
+}
+
+/// Rows of the accelerations q̈ = −M⁻¹ (C q̇ + K q + t α + d ε): columns (q, q̇, α, ε).
+fn acceleration_rows(
+    p: &GearParams,
+) -> Result<(Matrix3<f64>, Matrix3<f64>, Vector3<f64>, Vector3<f64>), HandParamError> {
+    let mech = mechanics(p);
+    let m_inv = mech.m.try_inverse().ok_or(HandParamError::SingularMass)?;
+    Ok((
+        -m_inv * mech.k,
+        -m_inv * mech.c,
+        -m_inv * mech.tyre,
+        -m_inv * mech.device,
+    ))
+}
+
+/// The tyre row σ α̇ = V (ψ − α) + (f_a + r f_a′) η̇ + r φ̇ + (e − a) ψ̇, divided by σ:
+/// coefficients of (ψ, ψ̇, η̇, φ̇, α).
+fn tyre_row(p: &GearParams) -> [f64; 5] {
+    let inv = 1.0 / p.sigma;
+    [
+        p.V * inv,
+        (p.e - p.a) * inv,
+        (p.f_a + p.r * p.f_a1) * inv,
+        p.r * inv,
+        -p.V * inv,
+    ]
+}
+
+/// The default / S1 model (8 states) with its state matrix precomputed.
+#[derive(Debug, Clone)]
+pub struct FokkerS1 {
+    a: SMatrix<f64, 8, 8>,
+}
+
+impl FokkerS1 {
+    /// Builds the model; ε̇ = (k_ψ ψ − (k_ψ + k) ε) / c.
+    pub fn new(p: &GearParams) -> Result<Self, HandParamError> {
+        p.validate(Layout::S1)?;
+        let (kq, cq, t, d) = acceleration_rows(p)?;
+        let mut a = SMatrix::<f64, 8, 8>::zeros();
+        for i in 0..3 {
+            a[(i, 3 + i)] = 1.0;
+            for j in 0..3 {
+                a[(3 + i, j)] = kq[(i, j)];
+                a[(3 + i, 3 + j)] = cq[(i, j)];
+            }
+            a[(3 + i, 6)] = t[i];
+            a[(3 + i, 7)] = d[i];
+        }
+        let [v_psi, v_dpsi, v_deta, v_dphi, v_alpha] = tyre_row(p);
+        a[(6, 0)] = v_psi;
+        a[(6, 3)] = v_dpsi;
+        a[(6, 4)] = v_deta;
+        a[(6, 5)] = v_dphi;
+        a[(6, 6)] = v_alpha;
+        a[(7, 0)] = p.k_psi / p.c;
+        a[(7, 7)] = -(p.k_psi + p.k) / p.c;
+        Ok(FokkerS1 { a })
+    }
+
+    /// The initial state of the paper's experiment: α(0) = 0.1 rad, all else 0.
+    pub fn initial_state(&self) -> SVector<f64, 8> {
+        let mut x = SVector::zeros();
+        x[6] = 0.1;
+        x
+    }
+}
+
+impl OdeModel<8> for FokkerS1 {
+    /// Only the structurally non-zero entries: positions integrate velocities, then the
+    /// three acceleration rows, the tyre row and the device row.
+    fn rhs(&self, _t: f64, x: &SVector<f64, 8>, dx: &mut SVector<f64, 8>) {
+        let a = &self.a;
+        dx[0] = x[3];
+        dx[1] = x[4];
+        dx[2] = x[5];
+        for i in 3..6 {
+            let mut acc = 0.0;
+            for j in 0..8 {
+                acc += a[(i, j)] * x[j];
+            }
+            dx[i] = acc;
+        }
+        dx[6] = a[(6, 0)] * x[0]
+            + a[(6, 3)] * x[3]
+            + a[(6, 4)] * x[4]
+            + a[(6, 5)] * x[5]
+            + a[(6, 6)] * x[6];
+        dx[7] = a[(7, 0)] * x[0] + a[(7, 7)] * x[7];
+    }
+
+    fn jacobian(&self, _t: f64, _x: &SVector<f64, 8>) -> SMatrix<f64, 8, 8> {
+        self.a
+    }
+}
+
+impl LinearModel<8> for FokkerS1 {
+    fn state_matrix(&self) -> SMatrix<f64, 8, 8> {
+        self.a
+    }
+}
+
+impl StateNames for FokkerS1 {
+    fn state_names(&self) -> &'static [&'static str] {
+        &STATE_NAMES_S1
+    }
+}
+
+/// The S2 model (9 states, ε second-order through the inerter) with its state matrix
+/// precomputed.
+#[derive(Debug, Clone)]
+pub struct FokkerS2 {
+    a: SMatrix<f64, 9, 9>,
+}
+
+impl FokkerS2 {
+    /// Builds the model; ε̈ = (k_ψ (ψ − ε) − c ε̇ − k ε) / b.
+    pub fn new(p: &GearParams) -> Result<Self, HandParamError> {
+        p.validate(Layout::S2)?;
+        let (kq, cq, t, d) = acceleration_rows(p)?;
+        // States: 0..3 q, 3 ε, 4..7 q̇, 7 ε̇, 8 α.
+        let mut a = SMatrix::<f64, 9, 9>::zeros();
+        for i in 0..3 {
+            a[(i, 4 + i)] = 1.0;
+            for j in 0..3 {
+                a[(4 + i, j)] = kq[(i, j)];
+                a[(4 + i, 4 + j)] = cq[(i, j)];
+            }
+            a[(4 + i, 3)] = d[i];
+            a[(4 + i, 8)] = t[i];
+        }
+        a[(3, 7)] = 1.0;
+        a[(7, 0)] = p.k_psi / p.b;
+        a[(7, 3)] = -(p.k_psi + p.k) / p.b;
+        a[(7, 7)] = -p.c / p.b;
+        let [v_psi, v_dpsi, v_deta, v_dphi, v_alpha] = tyre_row(p);
+        a[(8, 0)] = v_psi;
+        a[(8, 4)] = v_dpsi;
+        a[(8, 5)] = v_deta;
+        a[(8, 6)] = v_dphi;
+        a[(8, 8)] = v_alpha;
+        Ok(FokkerS2 { a })
+    }
+
+    /// The initial state of the paper's experiment: α(0) = 0.1 rad, all else 0.
+    pub fn initial_state(&self) -> SVector<f64, 9> {
+        let mut x = SVector::zeros();
+        x[8] = 0.1;
+        x
+    }
+}
+
+impl OdeModel<9> for FokkerS2 {
+    /// Only the structurally non-zero entries (see [`FokkerS1`]'s `rhs`).
+    fn rhs(&self, _t: f64, x: &SVector<f64, 9>, dx: &mut SVector<f64, 9>) {
+        let a = &self.a;
+        dx[0] = x[4];
+        dx[1] = x[5];
+        dx[2] = x[6];
+        dx[3] = x[7];
+        for i in 4..7 {
+            let mut acc = 0.0;
+            for j in 0..9 {
+                acc += a[(i, j)] * x[j];
+            }
+            dx[i] = acc;
+        }
+        dx[7] = a[(7, 0)] * x[0] + a[(7, 3)] * x[3] + a[(7, 7)] * x[7];
+        dx[8] = a[(8, 0)] * x[0]
+            + a[(8, 4)] * x[4]
+            + a[(8, 5)] * x[5]
+            + a[(8, 6)] * x[6]
+            + a[(8, 8)] * x[8];
+    }
+
+    fn jacobian(&self, _t: f64, _x: &SVector<f64, 9>) -> SMatrix<f64, 9, 9> {
+        self.a
+    }
+}
+
+impl LinearModel<9> for FokkerS2 {
+    fn state_matrix(&self) -> SMatrix<f64, 9, 9> {
+        self.a
+    }
+}
+
+impl StateNames for FokkerS2 {
+    fn state_names(&self) -> &'static [&'static str] {
+        &STATE_NAMES_S2
+    }
+}
