@@ -332,18 +332,23 @@ pub fn state_matrix(p: &GearParams, layout: Layout) -> Result<DMatrix<f64>, Hand
     })
 }
 
-/// Rows of the accelerations q̈ = −M⁻¹ (C q̇ + K q + t α + d ε): columns (q, q̇, α, ε).
-fn acceleration_rows(
-    p: &GearParams,
-) -> Result<(Matrix3<f64>, Matrix3<f64>, Vector3<f64>, Vector3<f64>), HandParamError> {
+/// The acceleration rows q̈ = −M⁻¹ (C q̇ + K q + t α + d ε), split by the states they multiply.
+struct AccelerationRows {
+    positions: Matrix3<f64>,
+    velocities: Matrix3<f64>,
+    alpha: Vector3<f64>,
+    eps: Vector3<f64>,
+}
+
+fn acceleration_rows(p: &GearParams) -> Result<AccelerationRows, HandParamError> {
     let mech = mechanics(p);
     let m_inv = mech.m.try_inverse().ok_or(HandParamError::SingularMass)?;
-    Ok((
-        -m_inv * mech.k,
-        -m_inv * mech.c,
-        -m_inv * mech.tyre,
-        -m_inv * mech.device,
-    ))
+    Ok(AccelerationRows {
+        positions: -m_inv * mech.k,
+        velocities: -m_inv * mech.c,
+        alpha: -m_inv * mech.tyre,
+        eps: -m_inv * mech.device,
+    })
 }
 
 /// The tyre row σ α̇ = V (ψ − α) + (f_a + r f_a′) η̇ + r φ̇ + (e − a) ψ̇, divided by σ:
@@ -369,16 +374,16 @@ impl FokkerS1 {
     /// Builds the model; ε̇ = (k_ψ ψ − (k_ψ + k) ε) / c.
     pub fn new(p: &GearParams) -> Result<Self, HandParamError> {
         p.validate(Layout::S1)?;
-        let (kq, cq, t, d) = acceleration_rows(p)?;
+        let rows = acceleration_rows(p)?;
         let mut a = SMatrix::<f64, 8, 8>::zeros();
         for i in 0..3 {
             a[(i, 3 + i)] = 1.0;
             for j in 0..3 {
-                a[(3 + i, j)] = kq[(i, j)];
-                a[(3 + i, 3 + j)] = cq[(i, j)];
+                a[(3 + i, j)] = rows.positions[(i, j)];
+                a[(3 + i, 3 + j)] = rows.velocities[(i, j)];
             }
-            a[(3 + i, 6)] = t[i];
-            a[(3 + i, 7)] = d[i];
+            a[(3 + i, 6)] = rows.alpha[i];
+            a[(3 + i, 7)] = rows.eps[i];
         }
         let [v_psi, v_dpsi, v_deta, v_dphi, v_alpha] = tyre_row(p);
         a[(6, 0)] = v_psi;
@@ -450,17 +455,17 @@ impl FokkerS2 {
     /// Builds the model; ε̈ = (k_ψ (ψ − ε) − c ε̇ − k ε) / b.
     pub fn new(p: &GearParams) -> Result<Self, HandParamError> {
         p.validate(Layout::S2)?;
-        let (kq, cq, t, d) = acceleration_rows(p)?;
+        let rows = acceleration_rows(p)?;
         // States: 0..3 q, 3 ε, 4..7 q̇, 7 ε̇, 8 α.
         let mut a = SMatrix::<f64, 9, 9>::zeros();
         for i in 0..3 {
             a[(i, 4 + i)] = 1.0;
             for j in 0..3 {
-                a[(4 + i, j)] = kq[(i, j)];
-                a[(4 + i, 4 + j)] = cq[(i, j)];
+                a[(4 + i, j)] = rows.positions[(i, j)];
+                a[(4 + i, 4 + j)] = rows.velocities[(i, j)];
             }
-            a[(4 + i, 3)] = d[i];
-            a[(4 + i, 8)] = t[i];
+            a[(4 + i, 3)] = rows.eps[i];
+            a[(4 + i, 8)] = rows.alpha[i];
         }
         a[(3, 7)] = 1.0;
         a[(7, 0)] = p.k_psi / p.b;
