@@ -5,6 +5,7 @@
 
 pub mod gear;
 pub mod hand;
+pub mod paper;
 pub mod params_io;
 pub mod report;
 pub mod study;
