@@ -228,6 +228,80 @@ impl GearParams {
         ]
     }
 
+    /// The names of every parameter, in MODEL.md's order.
+    pub const NAMES: [&'static str; 26] = [
+        "I_psi_tot",
+        "m1",
+        "e",
+        "s",
+        "f_a",
+        "f_a1",
+        "I_phi",
+        "m_f",
+        "I_yb",
+        "r",
+        "C_Fa",
+        "C_Ma",
+        "sigma",
+        "a",
+        "F_z0",
+        "c_psi",
+        "c_phi",
+        "k_v",
+        "k_psi",
+        "k_phi",
+        "tau1",
+        "zeta_n",
+        "V",
+        "k",
+        "c",
+        "b",
+    ];
+
+    /// The value of the parameter called `name`, if there is one.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.values()
+            .into_iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, v)| v)
+    }
+
+    /// Sets the parameter called `name`; returns `false` (and changes nothing) if there is no
+    /// such parameter.
+    pub fn set(&mut self, name: &str, value: f64) -> bool {
+        let slot = match name {
+            "I_psi_tot" => &mut self.I_psi_tot,
+            "m1" => &mut self.m1,
+            "e" => &mut self.e,
+            "s" => &mut self.s,
+            "f_a" => &mut self.f_a,
+            "f_a1" => &mut self.f_a1,
+            "I_phi" => &mut self.I_phi,
+            "m_f" => &mut self.m_f,
+            "I_yb" => &mut self.I_yb,
+            "r" => &mut self.r,
+            "C_Fa" => &mut self.C_Fa,
+            "C_Ma" => &mut self.C_Ma,
+            "sigma" => &mut self.sigma,
+            "a" => &mut self.a,
+            "F_z0" => &mut self.F_z0,
+            "c_psi" => &mut self.c_psi,
+            "c_phi" => &mut self.c_phi,
+            "k_v" => &mut self.k_v,
+            "k_psi" => &mut self.k_psi,
+            "k_phi" => &mut self.k_phi,
+            "tau1" => &mut self.tau1,
+            "zeta_n" => &mut self.zeta_n,
+            "V" => &mut self.V,
+            "k" => &mut self.k,
+            "c" => &mut self.c,
+            "b" => &mut self.b,
+            _ => return false,
+        };
+        *slot = value;
+        true
+    }
+
     /// Checks what the layout's equations need: every value finite; inertias, masses, σ, V, r
     /// and F_z0 positive; c positive when ε is first-order (it divides ε̇), b positive for S2.
     pub fn validate(&self, layout: Layout) -> Result<(), HandParamError> {
@@ -525,5 +599,49 @@ impl LinearModel<9> for FokkerS2 {
 impl StateNames for FokkerS2 {
     fn state_names(&self) -> &'static [&'static str] {
         &STATE_NAMES_S2
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_values_get_and_set_agree() {
+        let mut p = GearParams::default();
+        let names: Vec<_> = p.values().iter().map(|(n, _)| *n).collect();
+        assert_eq!(names, GearParams::NAMES);
+        for (i, name) in GearParams::NAMES.iter().enumerate() {
+            assert!(p.set(name, 1000.0 + i as f64), "{name} not settable");
+        }
+        for (i, name) in GearParams::NAMES.iter().enumerate() {
+            assert_eq!(p.get(name), Some(1000.0 + i as f64), "{name}");
+        }
+        assert!(!p.set("sigm", 1.0));
+        assert_eq!(p.get("Omega"), None);
+    }
+
+    #[test]
+    fn bad_parameters_are_named() {
+        let mut p = GearParams::default();
+        p.sigma = 0.0;
+        assert_eq!(
+            FokkerS1::new(&p).unwrap_err(),
+            HandParamError::NotPositive {
+                name: "sigma",
+                value: 0.0
+            }
+        );
+        let mut p = GearParams::default();
+        p.m1 = f64::NAN;
+        assert!(matches!(
+            FokkerS1::new(&p),
+            Err(HandParamError::NotFinite { name: "m1", .. })
+        ));
+        // S2 needs an inerter: b = 0 would make ε massless with the wrong state count.
+        assert!(matches!(
+            FokkerS2::new(&GearParams::default()),
+            Err(HandParamError::NotPositive { name: "b", .. })
+        ));
     }
 }

@@ -3,6 +3,7 @@
 //! The Fokker 100 main-landing-gear model, the paper's study and its report.
 #![warn(missing_docs)]
 
+pub mod cli;
 pub mod gear;
 pub mod hand;
 pub mod paper;

@@ -1,0 +1,162 @@
+//! The `shimmy` command line: argument definitions (clap). `main.rs` dispatches them to
+//! [`crate::commands`].
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+/// Landing-gear shimmy: simulate the Fokker 100 main gear, optimise its shimmy-suppression
+/// device and reproduce the paper's study.
+#[derive(Debug, Parser)]
+#[command(name = "shimmy", version, about, long_about = None)]
+pub struct Cli {
+    /// What to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run the paper's whole study: tables, sweeps, figures, results.json.
+    Reproduce(ReproduceArgs),
+    /// Simulate one response (α(0) = 0.1 rad) and print its metrics.
+    Simulate(SimulateArgs),
+    /// Optimise the device of layout S1 or S2 (pattern search, Nelder–Mead, Clarabel refinement).
+    Optimise(OptimiseArgs),
+    /// Eigenvalues, damping ratios and the critical speed over a speed range.
+    Stability(StabilityArgs),
+    /// Identify the fifteen unknown parameters from the paper's reported numbers.
+    Calibrate(CalibrateArgs),
+}
+
+/// A device layout, as named on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum LayoutArg {
+    /// The default shimmy damper (spring ∥ damper, k = 1.85e5, c = 7.40e3).
+    Default,
+    /// Spring ∥ damper.
+    S1,
+    /// Spring ∥ damper ∥ inerter.
+    S2,
+}
+
+/// What the ±10 % settling band is taken around.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BandRefArg {
+    /// The paper's printed nominal peak, 0.015 rad (band ±0.0015 rad).
+    Paper,
+    /// The default device's computed peak on the same gear parameters.
+    Computed,
+}
+
+/// Parameter options shared by every subcommand that runs the model.
+#[derive(Debug, Clone, Args)]
+pub struct ParamArgs {
+    /// A TOML or JSON table of parameter values by MODEL.md's names (e.g. `sigma = 0.4`).
+    #[arg(long, value_name = "FILE")]
+    pub params: Option<PathBuf>,
+    /// Override one parameter or device value: NAME=VALUE (repeatable; applied after --params).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Reference amplitude of the ±10 % settling band: `paper` (0.015 rad) or `computed`, or a
+    /// number in rad.
+    #[arg(long = "band-ref", value_name = "paper|computed|RAD", default_value = "paper")]
+    pub band_ref: String,
+}
+
+/// `shimmy reproduce`.
+#[derive(Debug, Args)]
+pub struct ReproduceArgs {
+    /// Output directory for results.json, CSV time histories and SVG figures.
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    pub out: PathBuf,
+    /// Parameter options.
+    #[command(flatten)]
+    pub params: ParamArgs,
+    /// Print only the tables (no progress lines).
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `shimmy simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// The device layout.
+    #[arg(long, value_enum, default_value = "default")]
+    pub layout: LayoutArg,
+    /// Parameter options.
+    #[command(flatten)]
+    pub params: ParamArgs,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the time history (t and every state) to this CSV file.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Integration method.
+    #[arg(long, value_enum, default_value = "exact")]
+    pub method: MethodArg,
+}
+
+/// How a response is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MethodArg {
+    /// Exact propagation x(t) = e^{At} x₀ (the model is linear).
+    Exact,
+    /// Adaptive Dormand–Prince 5(4).
+    Dp5,
+    /// Fixed-step classical Runge–Kutta.
+    Rk4,
+}
+
+/// `shimmy optimise`.
+#[derive(Debug, Args)]
+pub struct OptimiseArgs {
+    /// The device layout to optimise.
+    #[arg(long, value_enum)]
+    pub layout: LayoutArg,
+    /// Also restrict the second peak (the paper's †): with no value, to the second peak of the
+    /// paper's reported † device on this gear; with a value, to that bound in rad.
+    #[arg(long = "second-peak", value_name = "RAD", num_args = 0..=1, default_missing_value = "paper")]
+    pub second_peak: Option<String>,
+    /// Settling-time limit [s].
+    #[arg(long = "t-settle-max", value_name = "S", default_value_t = crate::paper::T_SETTLE_MAX)]
+    pub t_settle_max: f64,
+    /// Parameter options.
+    #[command(flatten)]
+    pub params: ParamArgs,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `shimmy stability`.
+#[derive(Debug, Args)]
+pub struct StabilityArgs {
+    /// The device layout.
+    #[arg(long, value_enum, default_value = "default")]
+    pub layout: LayoutArg,
+    /// Speed range searched for the critical speed [m/s], as A:B.
+    #[arg(long = "speed-range", value_name = "A:B", default_value = "1:150")]
+    pub speed_range: String,
+    /// Parameter options.
+    #[command(flatten)]
+    pub params: ParamArgs,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `shimmy calibrate`.
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// Parameter options (the start of the identification).
+    #[command(flatten)]
+    pub params: ParamArgs,
+    /// Write the identified parameter set to this JSON file.
+    #[arg(long, value_name = "FILE")]
+    pub write: Option<PathBuf>,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
