@@ -60,7 +60,11 @@ pub struct ParamArgs {
     pub set: Vec<String>,
     /// Reference amplitude of the ±10 % settling band: `paper` (0.015 rad) or `computed`, or a
     /// number in rad.
-    #[arg(long = "band-ref", value_name = "paper|computed|RAD", default_value = "paper")]
+    #[arg(
+        long = "band-ref",
+        value_name = "paper|computed|RAD",
+        default_value = "paper"
+    )]
     pub band_ref: String,
 }
 

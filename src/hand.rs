@@ -623,8 +623,10 @@ mod tests {
 
     #[test]
     fn bad_parameters_are_named() {
-        let mut p = GearParams::default();
-        p.sigma = 0.0;
+        let p = GearParams {
+            sigma: 0.0,
+            ..Default::default()
+        };
         assert_eq!(
             FokkerS1::new(&p).unwrap_err(),
             HandParamError::NotPositive {
@@ -632,8 +634,10 @@ mod tests {
                 value: 0.0
             }
         );
-        let mut p = GearParams::default();
-        p.m1 = f64::NAN;
+        let p = GearParams {
+            m1: f64::NAN,
+            ..Default::default()
+        };
         assert!(matches!(
             FokkerS1::new(&p),
             Err(HandParamError::NotFinite { name: "m1", .. })
