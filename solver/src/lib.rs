@@ -3,9 +3,40 @@
 //! The numerical engine of shimmy: integrators, exact linear propagation, response metrics,
 //! stability analysis and optimisers, generic over the [`model::OdeModel`] trait that generated
 //! and hand-written models implement.
+//!
+//! - [`integrate`]: adaptive Dormand–Prince 5(4) and fixed-step RK4 with dense output;
+//! - [`linear`]: exact propagation x(t) = e^{At} x₀ of linear models;
+//! - [`metrics`]: peak, extrema, second peak and settling time by root-finding on the dense
+//!   solution, and the one-call [`evaluate_response`] the optimisers use;
+//! - [`stability`]: eigenvalues, frequencies, damping ratios, critical speed, stability maps;
+//! - [`error`]: the typed errors.
+//!
+//! The state dimension `N` is a const generic throughout (`SVector<f64, N>`), so the stepping
+//! loops run on the stack and allocate nothing.
 #![warn(missing_docs)]
 
+pub mod error;
+pub mod integrate;
+pub mod linear;
+pub mod metrics;
 pub mod model;
 pub mod optimise;
+pub mod poly;
+pub mod stability;
 
+pub use error::SolverError;
+pub use integrate::{
+    DenseOutput, Dp5Settings, IntegrationStats, IntegrationStatus, Rk4Settings, Segment,
+    Trajectory, integrate_dp5, integrate_dp5_fixed, integrate_rk4,
+};
+pub use linear::{ExactPropagator, ExactSettings, ExactTrajectory, propagate_exact};
+pub use metrics::{
+    Extremum, ExtremumKind, Method, ResponseAnalysis, ResponseMetrics, ResponseSpec, Settling,
+    analyse, evaluate_response, evaluate_response_exact, evaluate_response_ode, sample_output,
+};
 pub use model::{LinearModel, OdeModel, StateNames};
+pub use poly::OutputSegment;
+pub use stability::{
+    CriticalSpeed, CriticalSpeedSettings, CriticalSpeedStatus, Mode, StabilityMap,
+    critical_speed, eigenvalues, max_real_part, min_damping_ratio, modes, stability_map,
+};

@@ -1,0 +1,395 @@
+//! Exact propagation of a linear time-invariant system x′ = A x: x(t) = e^{At} x₀.
+//!
+//! ## Balancing
+//! A is first balanced by a diagonal similarity of powers of two (Parlett–Reinsch, as in
+//! nalgebra): B = D⁻¹ A D, z = D⁻¹ x. This is exact in floating point and brings ‖B‖₁ close to
+//! the spectral radius ρ(A) (the gear's rows mix stiffnesses of order 10⁶ with unit kinematic
+//! entries, so ‖A‖ itself can exceed ρ(A) by orders of magnitude). All propagation is done on z.
+//!
+//! ## Grid
+//! The window [0, T] is split into n equal steps h = T/n with n = ⌈T ν / θ_max⌉, ν = ‖B‖₁, so
+//! that θ = ‖B h‖₁ ≤ θ_max (default 1). Since ρ(A) = ρ(B) ≤ ‖B‖₁, the step is chosen from an upper
+//! bound of the spectral radius: no mode turns by more than θ_max radians (nor decays by more
+//! than e^{θ_max}) within a step, which keeps at most one extremum of each mode per step (see
+//! the metrics module for why that matters). A `max_step` setting caps h further.
+//!
+//! ## Between grid points
+//! Φ = e^{Bh} is computed once by scaling-and-squaring Padé (nalgebra's `exp`), and the grid
+//! states are z_{k+1} = Φ z_k. Inside a step, z(t_k + τ) = e^{Bτ} z_k = Σ_{j≤m} (Bτ)ʲ/j! z_k,
+//! a Taylor series truncated at the smallest m with θ^{m+1}/(m+1)! · e^θ ≤ ε/4 (ε the machine
+//! epsilon): the neglected tail is below round-off, so the in-step solution is exact to
+//! round-off and events located on it are too (m = 18 for θ = 1).
+//!
+//! For an output y = c·x = (Dc)·z the polynomial in θ = τ/h on step k is
+//! y(t_k + θh) = Σⱼ (wⱼ·z_k) θʲ with wⱼ = (Bh)ᵀ wⱼ₋₁ / j, w₀ = Dc: m + 1 dot products per step.
+//! The derivative y′ = c·A x is exact as well.
+//!
+//! Eigenvalues, natural frequencies and damping ratios of A are in [`crate::stability`].
+
+use nalgebra::{DMatrix, SMatrix, SVector};
+
+use crate::error::{SolverError, check_finite, check_initial_state, check_matrix_finite};
+use crate::integrate::{DenseOutput, check_time};
+use crate::poly::{MAX_COEFFS, OutputSegment};
+
+/// Settings of exact propagation; build them with [`ExactSettings::builder`].
+///
+/// Defaults: `max_step_norm` θ_max = 1 (‖B h‖₁ per step), `max_step` unbounded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExactSettings {
+    max_step_norm: f64,
+    max_step: f64,
+}
+
+impl Default for ExactSettings {
+    fn default() -> Self {
+        Self {
+            max_step_norm: 1.0,
+            max_step: f64::INFINITY,
+        }
+    }
+}
+
+/// Largest allowed θ_max: beyond it the Taylor degree exceeds [`MAX_COEFFS`].
+pub const MAX_STEP_NORM: f64 = 4.0;
+
+impl ExactSettings {
+    /// A builder starting from the defaults.
+    pub fn builder() -> ExactSettingsBuilder {
+        ExactSettingsBuilder {
+            settings: Self::default(),
+        }
+    }
+
+    /// θ_max: the largest ‖B h‖₁ of a step.
+    pub fn max_step_norm(&self) -> f64 {
+        self.max_step_norm
+    }
+
+    /// The largest step, s.
+    pub fn max_step(&self) -> f64 {
+        self.max_step
+    }
+
+    /// Checks the fields.
+    pub fn validate(&self) -> Result<(), SolverError> {
+        if !(self.max_step_norm > 0.0 && self.max_step_norm <= MAX_STEP_NORM) {
+            return Err(SolverError::InvalidSetting {
+                name: "max_step_norm",
+                value: self.max_step_norm,
+                reason: "must be in (0, 4]",
+            });
+        }
+        if self.max_step.is_nan() || self.max_step <= 0.0 {
+            return Err(SolverError::InvalidSetting {
+                name: "max_step",
+                value: self.max_step,
+                reason: "must be positive (infinity allowed)",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Builder of [`ExactSettings`]; [`ExactSettingsBuilder::build`] validates.
+#[derive(Debug, Clone, Copy)]
+pub struct ExactSettingsBuilder {
+    settings: ExactSettings,
+}
+
+impl ExactSettingsBuilder {
+    /// θ_max, the largest ‖B h‖₁ per step, in (0, 4] (default 1).
+    pub fn max_step_norm(mut self, v: f64) -> Self {
+        self.settings.max_step_norm = v;
+        self
+    }
+    /// The largest step in seconds (default unbounded).
+    pub fn max_step(mut self, v: f64) -> Self {
+        self.settings.max_step = v;
+        self
+    }
+    /// Validates and returns the settings.
+    pub fn build(self) -> Result<ExactSettings, SolverError> {
+        self.settings.validate()?;
+        Ok(self.settings)
+    }
+}
+
+/// The precomputed exact propagator of x′ = A x over a window [0, T]: balancing, grid, Φ and the
+/// Taylor degree. Build it once per matrix; propagating an initial state then costs one N×N
+/// product per step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExactPropagator<const N: usize> {
+    a: SMatrix<f64, N, N>,
+    b: SMatrix<f64, N, N>,
+    d: SVector<f64, N>,
+    phi: SMatrix<f64, N, N>,
+    window: f64,
+    h: f64,
+    n_steps: usize,
+    degree: usize,
+}
+
+/// The smallest Taylor degree m whose tail bound θ^{m+1}/(m+1)! · e^θ is below ε/4.
+fn taylor_degree(theta: f64) -> usize {
+    let target = 0.25 * f64::EPSILON * (-theta).exp();
+    let mut term = 1.0; // θ^j / j!
+    for j in 1..MAX_COEFFS {
+        term *= theta / j as f64;
+        if term <= target {
+            return j - 1;
+        }
+    }
+    MAX_COEFFS - 1
+}
+
+impl<const N: usize> ExactPropagator<N> {
+    /// Prepares propagation of x′ = A x over [0, window].
+    ///
+    /// Errors: a non-finite entry of A, a window that is not finite and positive, invalid
+    /// settings, or a Φ that overflows.
+    pub fn new(
+        a: &SMatrix<f64, N, N>,
+        window: f64,
+        settings: &ExactSettings,
+    ) -> Result<Self, SolverError> {
+        settings.validate()?;
+        check_matrix_finite(a)?;
+        check_finite("window", window)?;
+        if window <= 0.0 {
+            return Err(SolverError::InvalidRange {
+                name: "window [0, T]",
+                lo: 0.0,
+                hi: window,
+            });
+        }
+        let mut b = *a;
+        let d = nalgebra::linalg::balancing::balance_parlett_reinsch(&mut b);
+        let norm = (0..N)
+            .map(|j| b.column(j).iter().map(|v| v.abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        let by_norm = (window * norm / settings.max_step_norm).ceil();
+        let by_step = (window / settings.max_step).ceil();
+        let n = by_norm.max(by_step).max(1.0);
+        if n > 1e8 {
+            return Err(SolverError::InvalidSetting {
+                name: "window",
+                value: window,
+                reason: "needs more than 10^8 exact steps; the spectral radius of A is too large",
+            });
+        }
+        let n_steps = n as usize;
+        let h = window / n;
+        let bh = b * h;
+        let phi_dyn = DMatrix::from_column_slice(N, N, bh.as_slice()).exp();
+        let phi = SMatrix::<f64, N, N>::from_column_slice(phi_dyn.as_slice());
+        if let Some(i) = phi.iter().position(|v| !v.is_finite()) {
+            return Err(SolverError::NonFiniteState {
+                t: h,
+                index: i % N.max(1),
+            });
+        }
+        Ok(Self {
+            a: *a,
+            b,
+            d,
+            phi,
+            window,
+            h,
+            n_steps,
+            degree: taylor_degree(norm * h),
+        })
+    }
+
+    /// The state matrix A.
+    pub fn state_matrix(&self) -> &SMatrix<f64, N, N> {
+        &self.a
+    }
+
+    /// The window end T, s.
+    pub fn window(&self) -> f64 {
+        self.window
+    }
+
+    /// The grid step h, s.
+    pub fn step(&self) -> f64 {
+        self.h
+    }
+
+    /// The number of grid steps n (h = T/n).
+    pub fn steps(&self) -> usize {
+        self.n_steps
+    }
+
+    /// The Taylor degree m used inside a step.
+    pub fn taylor_degree(&self) -> usize {
+        self.degree
+    }
+
+    /// The rows wⱼ (j ≤ m) with y(t_k + θh) = Σⱼ (wⱼ·z_k) θʲ for the output y = c·x.
+    pub(crate) fn output_rows(&self, weights: &SVector<f64, N>) -> [SVector<f64, N>; MAX_COEFFS] {
+        let mut w = [SVector::<f64, N>::zeros(); MAX_COEFFS];
+        w[0] = weights.component_mul(&self.d);
+        let bt = self.b.transpose() * self.h;
+        for j in 1..=self.degree {
+            w[j] = (bt * w[j - 1]) / j as f64;
+        }
+        w
+    }
+
+    /// z₀ = D⁻¹ x₀ after checking x₀.
+    fn balanced_initial(&self, x0: &SVector<f64, N>) -> Result<SVector<f64, N>, SolverError> {
+        check_initial_state(x0)?;
+        Ok(x0.component_div(&self.d))
+    }
+
+    /// Streams the output y = c·x of every step, as polynomials in θ, to `on_segment`, in time
+    /// order. Allocates nothing.
+    pub fn run_output<F: FnMut(&OutputSegment)>(
+        &self,
+        x0: &SVector<f64, N>,
+        weights: &SVector<f64, N>,
+        mut on_segment: F,
+    ) -> Result<(), SolverError> {
+        if let Some(index) = crate::error::first_non_finite(weights) {
+            return Err(SolverError::NonFiniteParameter {
+                name: "output weights",
+                value: weights[index],
+            });
+        }
+        let mut z = self.balanced_initial(x0)?;
+        let w = self.output_rows(weights);
+        let len = self.degree + 1;
+        for k in 0..self.n_steps {
+            let mut c = [0.0; MAX_COEFFS];
+            for j in 0..len {
+                c[j] = w[j].dot(&z);
+            }
+            on_segment(&OutputSegment::from_array(
+                k as f64 * self.h,
+                self.h,
+                c,
+                len,
+            ));
+            z = self.phi * z;
+            if let Some(index) = crate::error::first_non_finite(&z) {
+                return Err(SolverError::NonFiniteState {
+                    t: (k + 1) as f64 * self.h,
+                    index,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Propagates x₀ over the window and keeps the grid states, for evaluation at any time.
+    pub fn propagate(&self, x0: &SVector<f64, N>) -> Result<ExactTrajectory<N>, SolverError> {
+        let mut z = self.balanced_initial(x0)?;
+        let mut states = Vec::with_capacity(self.n_steps + 1);
+        states.push(z);
+        for k in 0..self.n_steps {
+            z = self.phi * z;
+            if let Some(index) = crate::error::first_non_finite(&z) {
+                return Err(SolverError::NonFiniteState {
+                    t: (k + 1) as f64 * self.h,
+                    index,
+                });
+            }
+            states.push(z);
+        }
+        Ok(ExactTrajectory {
+            prop: self.clone(),
+            states,
+        })
+    }
+
+    /// e^{Bτ} z by the truncated Taylor series (Horner form), for 0 ≤ τ ≤ h.
+    fn taylor_apply(&self, z: &SVector<f64, N>, tau: f64) -> SVector<f64, N> {
+        let mut r = *z;
+        for j in (1..=self.degree).rev() {
+            r = z + (self.b * r) * (tau / j as f64);
+        }
+        r
+    }
+}
+
+/// Propagates x′ = A x exactly from x(0) = x₀ over [0, window] with the given settings.
+pub fn propagate_exact<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    x0: &SVector<f64, N>,
+    window: f64,
+    settings: &ExactSettings,
+) -> Result<ExactTrajectory<N>, SolverError> {
+    ExactPropagator::new(a, window, settings)?.propagate(x0)
+}
+
+/// The exact solution of x′ = A x on [0, T], evaluable at any t in it (time starts at 0).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExactTrajectory<const N: usize> {
+    prop: ExactPropagator<N>,
+    /// Balanced grid states z_k = D⁻¹ x(k h), k = 0..=n.
+    states: Vec<SVector<f64, N>>,
+}
+
+impl<const N: usize> ExactTrajectory<N> {
+    /// The propagator (grid, Taylor degree) this trajectory was computed with.
+    pub fn propagator(&self) -> &ExactPropagator<N> {
+        &self.prop
+    }
+
+    /// The state at grid point k (t = k h), k ≤ n.
+    pub fn grid_state(&self, k: usize) -> Option<SVector<f64, N>> {
+        self.states
+            .get(k)
+            .map(|z| z.component_mul(&self.prop.d))
+    }
+
+    /// Balanced state z(t).
+    fn balanced_state(&self, t: f64) -> Result<SVector<f64, N>, SolverError> {
+        check_time(t, 0.0, self.prop.window)?;
+        let k = ((t / self.prop.h).floor() as usize).min(self.prop.n_steps - 1);
+        let tau = t - k as f64 * self.prop.h;
+        Ok(self.prop.taylor_apply(&self.states[k], tau))
+    }
+}
+
+impl<const N: usize> DenseOutput<N> for ExactTrajectory<N> {
+    fn t_start(&self) -> f64 {
+        0.0
+    }
+
+    fn t_end(&self) -> f64 {
+        self.prop.window
+    }
+
+    fn state(&self, t: f64) -> Result<SVector<f64, N>, SolverError> {
+        Ok(self.balanced_state(t)?.component_mul(&self.prop.d))
+    }
+
+    /// x′(t) = A x(t), exactly.
+    fn derivative(&self, t: f64) -> Result<SVector<f64, N>, SolverError> {
+        let z = self.balanced_state(t)?;
+        Ok((self.prop.b * z).component_mul(&self.prop.d))
+    }
+
+    fn visit_output_segments(
+        &self,
+        weights: &SVector<f64, N>,
+        visit: &mut dyn FnMut(&OutputSegment),
+    ) {
+        let w = self.prop.output_rows(weights);
+        let len = self.prop.degree + 1;
+        for (k, z) in self.states[..self.prop.n_steps].iter().enumerate() {
+            let mut c = [0.0; MAX_COEFFS];
+            for j in 0..len {
+                c[j] = w[j].dot(z);
+            }
+            visit(&OutputSegment::from_array(
+                k as f64 * self.prop.h,
+                self.prop.h,
+                c,
+                len,
+            ));
+        }
+    }
+}

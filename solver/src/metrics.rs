@@ -1,0 +1,500 @@
+//! Response metrics of a scalar output y = c·x over a window [0, T], located by root-finding on
+//! the dense (or exact) solution, never by sampling a grid.
+//!
+//! ## Outputs
+//! Every quantity of interest is linear in the state: ψ, v₁ = σ α, Λ = ½ k_v s (φ + f_a′ η)/F_z0,
+//! so an output is a weight vector c and y = c·x, y′ = c·x′. On each step the solution is a
+//! polynomial in θ = (t − t₀)/h (see [`crate::poly`]), hence so are y and its derivatives.
+//!
+//! ## Locating events
+//! On each step: the root of y″ (if y″ changes sign over the step) splits it into at most two
+//! pieces on which y′ is monotone; on each such piece a sign change of y′ brackets exactly one
+//! extremum, refined by safeguarded Newton to round-off (far below 10⁻¹² s). The extrema split
+//! the step into pieces on which y is monotone, where each band crossing |y| = b is again a
+//! single bracketed root. The sign of y′ is carried across step boundaries, so an extremum that
+//! falls on a boundary is found once. This is exact as long as y″ changes sign at most once per
+//! step; the exact path's grid rule (no mode turns by more than θ_max = 1 rad per step) and the
+//! accuracy-controlled steps of DP5 make that hold for any response that is resolved at all.
+//! Extrema closer together than that (a ripple of relative size ~10⁻¹⁶) are not resolved.
+//!
+//! ## Definitions (MODEL.md)
+//! - peak: max |y| over [0, T], attained at an extremum or at an end of the window;
+//! - second peak: the largest |y| among the extrema of the sign opposite to the main peak that
+//!   come after it (the overshoot; same-sign wiggles are not peaks; the window end is not an
+//!   extremum); 0 with no time if there is none;
+//! - settling time for a band ±b: the last time |y| exceeds b, i.e. the last band crossing. If
+//!   |y| ≤ b throughout, [`Settling::AlwaysWithinBand`] (settling time 0); if |y| > b at T,
+//!   [`Settling::NotSettled`] — never a number that the window does not support.
+//!
+//! The paper's experiment: T = 0.5 s, b = 10 % of the reference peak 0.015 rad = 0.0015 rad,
+//! α(0) = 0.1 rad and all other states 0 ([`ResponseSpec::paper`]).
+
+use nalgebra::SVector;
+
+use crate::OdeModel;
+use crate::LinearModel;
+use crate::error::SolverError;
+use crate::integrate::{
+    DenseOutput, Dp5Settings, IntegrationStatus, Rk4Settings, dopri5::run_dp5, rk4::run_rk4,
+};
+use crate::linear::{ExactPropagator, ExactSettings};
+use crate::poly::{OutputSegment, monotone_root, sign};
+
+/// The paper's window, s.
+pub const PAPER_WINDOW: f64 = 0.5;
+/// The paper's reference peak ψ*_peak, rad.
+pub const PAPER_REFERENCE_PEAK: f64 = 0.015;
+/// The settling band as a fraction of the reference peak.
+pub const PAPER_BAND_FRACTION: f64 = 0.1;
+/// The paper's settling band, rad (10 % of 0.015 rad).
+pub const PAPER_BAND: f64 = PAPER_BAND_FRACTION * PAPER_REFERENCE_PEAK;
+/// The paper's initial tyre deflection angle α(0), rad.
+pub const PAPER_INITIAL_ALPHA: f64 = 0.1;
+
+/// What to simulate and measure: initial state, output weights, window and settling band.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ResponseSpec<const N: usize> {
+    /// Initial state x(0).
+    pub x0: SVector<f64, N>,
+    /// Output weights c of y = c·x.
+    pub output: SVector<f64, N>,
+    /// Window end T, s (the window is [0, T]).
+    pub window: f64,
+    /// Half-width b of the settling band ±b (same unit as y).
+    pub band: f64,
+}
+
+impl<const N: usize> ResponseSpec<N> {
+    /// The paper's experiment: α(0) = 0.1 rad at index `alpha`, output ψ at index `psi`,
+    /// T = 0.5 s, b = 0.0015 rad. Indices out of range give an error naming them.
+    pub fn paper(psi: usize, alpha: usize) -> Result<Self, SolverError> {
+        for (name, i) in [("psi index", psi), ("alpha index", alpha)] {
+            if i >= N {
+                return Err(SolverError::InvalidSetting {
+                    name,
+                    value: i as f64,
+                    reason: "state index out of range",
+                });
+            }
+        }
+        let mut x0 = SVector::zeros();
+        x0[alpha] = PAPER_INITIAL_ALPHA;
+        let mut output = SVector::zeros();
+        output[psi] = 1.0;
+        Ok(Self {
+            x0,
+            output,
+            window: PAPER_WINDOW,
+            band: PAPER_BAND,
+        })
+    }
+
+    /// Checks that every number is finite, the window positive and the band non-negative.
+    pub fn validate(&self) -> Result<(), SolverError> {
+        crate::error::check_initial_state(&self.x0)?;
+        if let Some(i) = crate::error::first_non_finite(&self.output) {
+            return Err(SolverError::NonFiniteParameter {
+                name: "output weights",
+                value: self.output[i],
+            });
+        }
+        crate::error::check_finite("window", self.window)?;
+        if self.window <= 0.0 {
+            return Err(SolverError::InvalidRange {
+                name: "window [0, T]",
+                lo: 0.0,
+                hi: self.window,
+            });
+        }
+        if !(self.band.is_finite() && self.band >= 0.0) {
+            return Err(SolverError::InvalidSetting {
+                name: "band",
+                value: self.band,
+                reason: "must be finite and non-negative",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Kind of an extremum.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExtremumKind {
+    /// A local maximum (y′ goes from + to −).
+    Maximum,
+    /// A local minimum (y′ goes from − to +).
+    Minimum,
+}
+
+/// A local extremum of the output.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Extremum {
+    /// Its time, s.
+    pub t: f64,
+    /// The output there.
+    pub value: f64,
+    /// Maximum or minimum.
+    pub kind: ExtremumKind,
+}
+
+/// Whether and when the output settles into the band ±b.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Settling {
+    /// |y| ≤ b over the whole window (settling time 0).
+    AlwaysWithinBand,
+    /// |y| ≤ b from `time` to the end of the window; `time` is the last band crossing.
+    Settled {
+        /// The last band crossing, s.
+        time: f64,
+    },
+    /// |y| > b at the end of the window: no settling time within it.
+    NotSettled,
+}
+
+impl Settling {
+    /// The settling time, if the output settles within the window (0 if always within band).
+    pub fn time(&self) -> Option<f64> {
+        match self {
+            Self::AlwaysWithinBand => Some(0.0),
+            Self::Settled { time } => Some(*time),
+            Self::NotSettled => None,
+        }
+    }
+}
+
+/// The metrics of one output over the window.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ResponseMetrics {
+    /// max |y| over the window.
+    pub peak: f64,
+    /// Time of the peak, s.
+    pub peak_time: f64,
+    /// Signed y at the peak.
+    pub peak_value: f64,
+    /// |y| of the largest opposite-sign extremum after the peak; 0 if none.
+    pub second_peak: f64,
+    /// Its time, s (None if there is no second peak).
+    pub second_peak_time: Option<f64>,
+    /// Settling into ±band.
+    pub settling: Settling,
+    /// The band half-width used.
+    pub band: f64,
+    /// y at the end of the covered window.
+    pub final_value: f64,
+    /// End of the covered window, s (T, or earlier if the integration stopped early).
+    pub t_end: f64,
+    /// Number of extrema in the window.
+    pub extremum_count: usize,
+    /// How the integration ended (always `Completed` on the exact path). If it stopped early,
+    /// the metrics describe [0, t_end] only.
+    pub status: IntegrationStatus,
+}
+
+impl ResponseMetrics {
+    /// The settling time, if any (see [`Settling::time`]).
+    pub fn settling_time(&self) -> Option<f64> {
+        self.settling.time()
+    }
+}
+
+/// Metrics together with the ordered list of extrema.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResponseAnalysis {
+    /// The metrics.
+    pub metrics: ResponseMetrics,
+    /// Every extremum in time order.
+    pub extrema: Vec<Extremum>,
+}
+
+/// Streaming computation of the metrics from the output polynomials of consecutive steps.
+#[derive(Debug, Clone)]
+pub(crate) struct MetricsAccumulator {
+    band: f64,
+    started: bool,
+    /// Sign of y′ just before the current position (0 until a non-zero slope is seen).
+    slope_sign: i8,
+    peak: f64,
+    peak_time: f64,
+    peak_value: f64,
+    second_peak: f64,
+    second_peak_time: Option<f64>,
+    /// Last time |y| > band (None: never).
+    last_outside: Option<f64>,
+    final_value: f64,
+    final_outside: bool,
+    t_end: f64,
+    extremum_count: usize,
+    record: bool,
+    extrema: Vec<Extremum>,
+}
+
+impl MetricsAccumulator {
+    pub(crate) fn new(band: f64, record: bool) -> Self {
+        Self {
+            band,
+            started: false,
+            slope_sign: 0,
+            peak: -1.0,
+            peak_time: 0.0,
+            peak_value: 0.0,
+            second_peak: 0.0,
+            second_peak_time: None,
+            last_outside: None,
+            final_value: 0.0,
+            final_outside: false,
+            t_end: 0.0,
+            extremum_count: 0,
+            record,
+            extrema: Vec::new(),
+        }
+    }
+
+    /// A candidate for the main peak (an extremum or a window end).
+    fn peak_candidate(&mut self, t: f64, y: f64) {
+        if y.abs() > self.peak {
+            self.peak = y.abs();
+            self.peak_time = t;
+            self.peak_value = y;
+            // The overshoot is measured after the main peak: start again.
+            self.second_peak = 0.0;
+            self.second_peak_time = None;
+        }
+    }
+
+    fn extremum(&mut self, t: f64, y: f64, kind: ExtremumKind) {
+        self.extremum_count += 1;
+        if self.record {
+            self.extrema.push(Extremum { t, value: y, kind });
+        }
+        let main_sign = sign(self.peak_value);
+        self.peak_candidate(t, y);
+        if t > self.peak_time && sign(y) == -main_sign && main_sign != 0 && y.abs() > self.second_peak
+        {
+            self.second_peak = y.abs();
+            self.second_peak_time = Some(t);
+        }
+    }
+
+    /// Band bookkeeping on a piece [a, b] of the step on which y is monotone.
+    fn band_piece(&mut self, p: &OutputSegment, a: f64, b: f64) {
+        let (ya, yb) = (p.value(a), p.value(b));
+        if yb.abs() > self.band {
+            self.last_outside = Some(p.time(b));
+        } else if ya.abs() > self.band {
+            let level = self.band.copysign(ya);
+            self.last_outside = Some(p.time(monotone_root(p, level, a, b)));
+        }
+    }
+
+    /// Processes the output polynomial of the next step.
+    pub(crate) fn push(&mut self, p: &OutputSegment) {
+        let d1 = p.derivative();
+        let d2 = d1.derivative();
+        if !self.started {
+            self.started = true;
+            let y0 = p.value(0.0);
+            self.peak_candidate(p.t0(), y0);
+            if y0.abs() > self.band {
+                self.last_outside = Some(p.t0());
+            }
+        }
+        // Pieces of the step on which y′ is monotone: split at the root of y″, if bracketed.
+        let mut cuts = [0.0, 1.0, 1.0];
+        let mut n_cuts = 2;
+        let (s0, s1) = (d2.value(0.0), d2.value(1.0));
+        if s0 * s1 < 0.0 {
+            cuts[1] = monotone_root(&d2, 0.0, 0.0, 1.0);
+            n_cuts = 3;
+        }
+        // Extrema: sign changes of y′ against the slope sign carried so far.
+        let mut ext = [0.0; 2];
+        let mut n_ext = 0;
+        for w in cuts[..n_cuts].windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let (fa, fb) = (d1.value(a), d1.value(b));
+            if self.slope_sign == 0 {
+                // Before the first non-zero slope: y′(a) = 0 at the start is not an extremum.
+                self.slope_sign = if fa != 0.0 { sign(fa) } else { sign(fb) };
+                if fa == 0.0 {
+                    continue;
+                }
+            }
+            if sign(fb) == -self.slope_sign {
+                let theta = if sign(fa) == -self.slope_sign {
+                    a // The sign flipped at the boundary itself.
+                } else {
+                    monotone_root(&d1, 0.0, a, b)
+                };
+                let kind = if self.slope_sign > 0 {
+                    ExtremumKind::Maximum
+                } else {
+                    ExtremumKind::Minimum
+                };
+                if n_ext < ext.len() {
+                    ext[n_ext] = theta;
+                    n_ext += 1;
+                }
+                self.extremum(p.time(theta), p.value(theta), kind);
+                self.slope_sign = sign(fb);
+            }
+        }
+        // Pieces on which y is monotone: between consecutive extrema.
+        let mut a = 0.0;
+        for &theta in &ext[..n_ext] {
+            self.band_piece(p, a, theta);
+            a = theta;
+        }
+        self.band_piece(p, a, 1.0);
+        self.final_value = p.value(1.0);
+        self.final_outside = self.final_value.abs() > self.band;
+        self.t_end = p.t1();
+    }
+
+    pub(crate) fn finish(mut self, status: IntegrationStatus) -> ResponseAnalysis {
+        let (t_end, y_end) = (self.t_end, self.final_value);
+        if self.started {
+            self.peak_candidate(t_end, y_end);
+        }
+        let settling = if self.final_outside {
+            Settling::NotSettled
+        } else {
+            match self.last_outside {
+                None => Settling::AlwaysWithinBand,
+                Some(time) => Settling::Settled { time },
+            }
+        };
+        ResponseAnalysis {
+            metrics: ResponseMetrics {
+                peak: self.peak.max(0.0),
+                peak_time: self.peak_time,
+                peak_value: self.peak_value,
+                second_peak: self.second_peak,
+                second_peak_time: self.second_peak_time,
+                settling,
+                band: self.band,
+                final_value: y_end,
+                t_end,
+                extremum_count: self.extremum_count,
+                status,
+            },
+            extrema: self.extrema,
+        }
+    }
+}
+
+fn check_band(band: f64) -> Result<(), SolverError> {
+    if band.is_finite() && band >= 0.0 {
+        Ok(())
+    } else {
+        Err(SolverError::InvalidSetting {
+            name: "band",
+            value: band,
+            reason: "must be finite and non-negative",
+        })
+    }
+}
+
+/// Metrics and extrema of the output y = c·x of any dense solution over its whole interval.
+///
+/// `status` is reported unchanged in the metrics (pass the integration's status).
+pub fn analyse<const N: usize, T: DenseOutput<N> + ?Sized>(
+    trajectory: &T,
+    weights: &SVector<f64, N>,
+    band: f64,
+    status: IntegrationStatus,
+) -> Result<ResponseAnalysis, SolverError> {
+    check_band(band)?;
+    if let Some(i) = crate::error::first_non_finite(weights) {
+        return Err(SolverError::NonFiniteParameter {
+            name: "output weights",
+            value: weights[i],
+        });
+    }
+    let mut acc = MetricsAccumulator::new(band, true);
+    trajectory.visit_output_segments(weights, &mut |s| acc.push(s));
+    Ok(acc.finish(status))
+}
+
+/// The output y = c·x and its derivative at the given times.
+pub fn sample_output<const N: usize, T: DenseOutput<N> + ?Sized>(
+    trajectory: &T,
+    weights: &SVector<f64, N>,
+    times: &[f64],
+) -> Result<Vec<(f64, f64, f64)>, SolverError> {
+    times
+        .iter()
+        .map(|&t| {
+            let x = trajectory.state(t)?;
+            let dx = trajectory.derivative(t)?;
+            Ok((t, weights.dot(&x), weights.dot(&dx)))
+        })
+        .collect()
+}
+
+/// How to compute a response.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// Exact propagation e^{At} (linear models only).
+    Exact(ExactSettings),
+    /// Adaptive Dormand–Prince 5(4).
+    Dp5(Dp5Settings),
+    /// Fixed-step RK4.
+    Rk4(Rk4Settings),
+}
+
+impl Default for Method {
+    /// Exact propagation with default settings.
+    fn default() -> Self {
+        Self::Exact(ExactSettings::default())
+    }
+}
+
+/// The metrics of the response of x′ = A x: exact path, the optimisers' hot call.
+///
+/// Builds the propagator (balancing, grid, Φ) once, then streams the steps through the metrics
+/// without storing them; allocates only inside the one-off matrix exponential.
+pub fn evaluate_response_exact<const N: usize>(
+    a: &nalgebra::SMatrix<f64, N, N>,
+    spec: &ResponseSpec<N>,
+    settings: &ExactSettings,
+) -> Result<ResponseMetrics, SolverError> {
+    spec.validate()?;
+    let prop = ExactPropagator::new(a, spec.window, settings)?;
+    let mut acc = MetricsAccumulator::new(spec.band, false);
+    prop.run_output(&spec.x0, &spec.output, |s| acc.push(s))?;
+    Ok(acc.finish(IntegrationStatus::Completed).metrics)
+}
+
+/// The metrics of the response of any ODE model by DP5 or RK4 (streamed, nothing stored).
+/// [`Method::Exact`] gives [`SolverError::ExactNeedsLinearModel`]; use [`evaluate_response`].
+pub fn evaluate_response_ode<const N: usize, M: OdeModel<N> + ?Sized>(
+    model: &M,
+    spec: &ResponseSpec<N>,
+    method: &Method,
+) -> Result<ResponseMetrics, SolverError> {
+    spec.validate()?;
+    let mut acc = MetricsAccumulator::new(spec.band, false);
+    let w = spec.output;
+    let (status, _) = match method {
+        Method::Exact(_) => return Err(SolverError::ExactNeedsLinearModel),
+        Method::Dp5(s) => run_dp5(model, 0.0, &spec.x0, spec.window, s, |seg| {
+            acc.push(&seg.output(&w))
+        })?,
+        Method::Rk4(s) => run_rk4(model, 0.0, &spec.x0, spec.window, s, |seg| {
+            acc.push(&seg.output(&w))
+        })?,
+    };
+    Ok(acc.finish(status).metrics)
+}
+
+/// The metrics of the response of a linear model by any method: one call, all metrics.
+pub fn evaluate_response<const N: usize, M: LinearModel<N> + ?Sized>(
+    model: &M,
+    spec: &ResponseSpec<N>,
+    method: &Method,
+) -> Result<ResponseMetrics, SolverError> {
+    match method {
+        Method::Exact(s) => evaluate_response_exact(&model.state_matrix(), spec, s),
+        _ => evaluate_response_ode(model, spec, method),
+    }
+}

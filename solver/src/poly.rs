@@ -1,0 +1,189 @@
+//! A scalar output on one step as a polynomial in the step's normalised time, and the root
+//! finder the response metrics use on it.
+//!
+//! Every method in this crate represents the solution on a step [t₀, t₀ + h] as a polynomial in
+//! θ = (t − t₀)/h ∈ [0, 1]: the DP5 continuous extension (degree 4), the cubic Hermite
+//! interpolant of RK4 (degree 3) and the truncated Taylor series of e^{Bτ} of the exact path
+//! (degree up to [`MAX_COEFFS`] − 1). A linear output y = c·x is then a scalar polynomial
+//! p(θ) = Σⱼ pⱼ θʲ, and y′(t) = p′(θ)/h exactly; events are roots of such polynomials.
+
+/// The largest number of coefficients an [`OutputSegment`] holds (degree + 1).
+pub const MAX_COEFFS: usize = 40;
+
+/// A scalar output y = c·x on one step, as y(t₀ + θh) = Σⱼ coeffs[j] θʲ for θ ∈ [0, 1].
+#[derive(Debug, Clone, Copy)]
+pub struct OutputSegment {
+    t0: f64,
+    h: f64,
+    coeffs: [f64; MAX_COEFFS],
+    len: usize,
+}
+
+impl OutputSegment {
+    /// A segment from its start time, step and monomial coefficients (at most [`MAX_COEFFS`];
+    /// extra ones are ignored).
+    pub fn new(t0: f64, h: f64, coeffs: &[f64]) -> Self {
+        let len = coeffs.len().min(MAX_COEFFS);
+        let mut c = [0.0; MAX_COEFFS];
+        c[..len].copy_from_slice(&coeffs[..len]);
+        Self {
+            t0,
+            h,
+            coeffs: c,
+            len,
+        }
+    }
+
+    pub(crate) fn from_array(t0: f64, h: f64, coeffs: [f64; MAX_COEFFS], len: usize) -> Self {
+        Self {
+            t0,
+            h,
+            coeffs,
+            len: len.min(MAX_COEFFS),
+        }
+    }
+
+    /// Start time t₀ of the step, s.
+    pub fn t0(&self) -> f64 {
+        self.t0
+    }
+
+    /// Length h of the step, s.
+    pub fn h(&self) -> f64 {
+        self.h
+    }
+
+    /// End time t₀ + h of the step, s.
+    pub fn t1(&self) -> f64 {
+        self.t0 + self.h
+    }
+
+    /// The monomial coefficients in θ.
+    pub fn coeffs(&self) -> &[f64] {
+        &self.coeffs[..self.len]
+    }
+
+    /// y at normalised time θ.
+    pub fn value(&self, theta: f64) -> f64 {
+        horner(&self.coeffs[..self.len], theta)
+    }
+
+    /// dy/dθ at normalised time θ (divide by h for dy/dt).
+    pub fn dvalue(&self, theta: f64) -> f64 {
+        let c = &self.coeffs[..self.len];
+        let mut acc = 0.0;
+        for j in (1..c.len()).rev() {
+            acc = acc * theta + j as f64 * c[j];
+        }
+        acc
+    }
+
+    /// The derivative polynomial d/dθ, as a segment on the same step.
+    pub(crate) fn derivative(&self) -> Self {
+        let mut c = [0.0; MAX_COEFFS];
+        let len = self.len.saturating_sub(1);
+        for (j, cj) in c.iter_mut().enumerate().take(len) {
+            *cj = (j + 1) as f64 * self.coeffs[j + 1];
+        }
+        Self {
+            t0: self.t0,
+            h: self.h,
+            coeffs: c,
+            len,
+        }
+    }
+
+    /// Time of normalised time θ.
+    pub(crate) fn time(&self, theta: f64) -> f64 {
+        self.t0 + theta * self.h
+    }
+}
+
+/// Horner evaluation of Σ c[j] xʲ.
+pub(crate) fn horner(c: &[f64], x: f64) -> f64 {
+    c.iter().rev().fold(0.0, |acc, &cj| acc * x + cj)
+}
+
+/// The sign of `v` as −1, 0 or 1.
+pub(crate) fn sign(v: f64) -> i8 {
+    if v > 0.0 {
+        1
+    } else if v < 0.0 {
+        -1
+    } else {
+        0
+    }
+}
+
+/// The root of `p − level` in [a, b], where `p − level` is monotone on [a, b] and has values of
+/// opposite sign (or zero) at the ends.
+///
+/// Safeguarded Newton: each Newton step that leaves the current bracket is replaced by a
+/// bisection, so the bracket shrinks every iteration and the iteration cannot diverge. It stops
+/// when the step falls below a few ulps of θ ∈ [0, 1] (far below 10⁻¹² s for any step
+/// h ≤ 1 s) or after 100 iterations, which bisection alone would need only past 2⁻¹⁰⁰.
+pub(crate) fn monotone_root(p: &OutputSegment, level: f64, a: f64, b: f64) -> f64 {
+    let fa = p.value(a) - level;
+    let fb = p.value(b) - level;
+    if fa == 0.0 {
+        return a;
+    }
+    if fb == 0.0 {
+        return b;
+    }
+    // Orient the bracket so that f(lo) < 0 < f(hi).
+    let (mut lo, mut hi) = if fa < 0.0 { (a, b) } else { (b, a) };
+    // Start from the secant (regula falsi) point, which is exact for a linear p.
+    let mut x = a - fa * (b - a) / (fb - fa);
+    if !(x > a.min(b) && x < a.max(b)) {
+        x = 0.5 * (a + b);
+    }
+    for _ in 0..100 {
+        let f = p.value(x) - level;
+        if f == 0.0 {
+            return x;
+        }
+        if f < 0.0 {
+            lo = x;
+        } else {
+            hi = x;
+        }
+        let df = p.dvalue(x);
+        let (left, right) = if lo < hi { (lo, hi) } else { (hi, lo) };
+        let mut next = if df != 0.0 { x - f / df } else { f64::NAN };
+        if !(next > left && next < right) {
+            next = 0.5 * (left + right);
+        }
+        if (next - x).abs() <= 4.0 * f64::EPSILON || right - left <= 4.0 * f64::EPSILON {
+            return next;
+        }
+        x = next;
+    }
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn root_of_a_cubic_is_found_to_round_off() {
+        // p(θ) = (θ − 0.3)(θ² + 1) = θ³ − 0.3θ² + θ − 0.3, monotone on [0, 1] (p′ > 0).
+        let p = OutputSegment::new(2.0, 0.5, &[-0.3, 1.0, -0.3, 1.0]);
+        let r = monotone_root(&p, 0.0, 0.0, 1.0);
+        // The root is simple with |p′| ≈ 1.1, so round-off in p of ~1e-16 moves it ~1e-16.
+        assert!((r - 0.3).abs() < 1e-15, "root {r}");
+        assert!((p.time(r) - 2.15).abs() < 1e-15);
+    }
+
+    #[test]
+    fn level_crossing_of_a_decreasing_polynomial() {
+        // p(θ) = 1 − θ², crossing level 0.75 at θ = 0.5.
+        let p = OutputSegment::new(0.0, 1.0, &[1.0, 0.0, -1.0]);
+        let r = monotone_root(&p, 0.75, 0.0, 1.0);
+        assert!((r - 0.5).abs() < 1e-15, "root {r}");
+        assert!((p.dvalue(0.5) + 1.0).abs() < 1e-15);
+        let d = p.derivative();
+        assert_eq!(d.coeffs(), &[0.0, -2.0]);
+    }
+}
