@@ -1,1 +1,810 @@
-//! (under construction)
+//! Parameter input for the command line: parameter files and `--set NAME=VALUE` overrides.
+//!
+//! A parameter file is a flat table of `name = number` pairs, in TOML or JSON:
+//!
+//! ```toml
+//! sigma = 0.3732
+//! C_Fa = 2.203e6
+//! ```
+//!
+//! ```json
+//! { "sigma": 0.3732, "C_Fa": 2.203e6 }
+//! ```
+//!
+//! If the top level holds a table named `params` (`[params]` in TOML, `"params": {…}` in JSON),
+//! only that table is read and every other top-level key is ignored, so a file written by a
+//! calibration can carry its provenance and residuals beside the values.
+//!
+//! This module knows no model: every function takes the list of known parameter names, and a
+//! name outside it is an error that suggests the nearest known names. The nearness is the
+//! optimal-string-alignment edit distance (insertions, deletions, substitutions and
+//! transpositions of adjacent characters, each costing 1), computed case-insensitively.
+//!
+//! Every error is one [`ParamsError`], whose `Display` is a single line that names the offending
+//! item and, for files, its `path:line:column` (1-based, columns counted in characters).
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::de::IgnoredAny;
+use toml::de::{DeTable, DeValue};
+
+/// An ordered list of `(name, value)` pairs, in the order they were given.
+pub type ParamList = Vec<(String, f64)>;
+
+/// The syntax of a parameter file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// TOML (`.toml`).
+    Toml,
+    /// JSON (`.json`).
+    Json,
+}
+
+impl fmt::Display for Format {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Format::Toml => "TOML",
+            Format::Json => "JSON",
+        })
+    }
+}
+
+/// Where a parameter value came from, for error messages.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Location {
+    /// A position in a parameter file (1-based line and column, the column in characters).
+    File {
+        /// The file as the user named it.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column, counted in characters.
+        column: usize,
+    },
+    /// A `--set` argument, as given.
+    Set {
+        /// The argument text after `--set`.
+        arg: String,
+    },
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Location::File { path, line, column } => {
+                write!(f, "{}:{line}:{column}", path.display())
+            }
+            Location::Set { arg } => write!(f, "--set {arg}"),
+        }
+    }
+}
+
+/// What is wrong with a `--set` argument.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum SetProblem {
+    /// The argument has no `=`.
+    MissingEquals,
+    /// Nothing (or only blanks) before the `=`.
+    EmptyName,
+    /// The text after the `=` is not a number.
+    BadNumber {
+        /// The offending text.
+        value: String,
+    },
+}
+
+impl fmt::Display for SetProblem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SetProblem::MissingEquals => f.write_str("expected NAME=VALUE"),
+            SetProblem::EmptyName => f.write_str("the parameter name before '=' is empty"),
+            SetProblem::BadNumber { value } => write!(f, "'{value}' is not a number"),
+        }
+    }
+}
+
+/// An error reading parameters from a file or from `--set` arguments.
+#[derive(Debug, thiserror::Error)]
+pub enum ParamsError {
+    /// The file could not be read.
+    #[error("cannot read parameter file '{}': {source}", .path.display())]
+    Read {
+        /// The file as the user named it.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML or JSON.
+    #[error("{}:{line}:{column}: malformed {format} parameter file: {message}", .path.display())]
+    Malformed {
+        /// The file as the user named it.
+        path: PathBuf,
+        /// The syntax it was read as.
+        format: Format,
+        /// 1-based line of the error.
+        line: usize,
+        /// 1-based column of the error, in characters.
+        column: usize,
+        /// The parser's description.
+        message: String,
+    },
+    /// The document is valid but its top level is not a table of names.
+    #[error("{location}: expected a table of name = number pairs, found {found}")]
+    NotATable {
+        /// Where the top-level value starts.
+        location: Location,
+        /// What was found instead, e.g. "an array".
+        found: String,
+    },
+    /// A parameter's value is not a number (a string, a table, …).
+    #[error("{location}: parameter '{name}' must be a number, found {found}")]
+    NotANumber {
+        /// Where the value is.
+        location: Location,
+        /// The parameter.
+        name: String,
+        /// What was found instead, e.g. "a string".
+        found: String,
+    },
+    /// A parameter's value is a number but not a finite one (NaN, ±∞, or out of range).
+    #[error("{location}: parameter '{name}' is not a finite number ({value})")]
+    NotFinite {
+        /// Where the value is.
+        location: Location,
+        /// The parameter.
+        name: String,
+        /// The value as written.
+        value: String,
+    },
+    /// A name that is not a known parameter.
+    #[error("{location}: {}", unknown_name_message("parameter", .name, .known))]
+    Unknown {
+        /// Where the name is.
+        location: Location,
+        /// The unknown name.
+        name: String,
+        /// The nearest known names (possibly empty), nearest first.
+        suggestions: Vec<String>,
+        /// Every known name, for the message when there is no near one.
+        known: Vec<String>,
+    },
+    /// The same parameter is given twice in one source.
+    #[error("{location}: parameter '{name}' is given twice (first at {first})")]
+    Duplicate {
+        /// Where the second occurrence is.
+        location: Location,
+        /// The parameter.
+        name: String,
+        /// Where the first occurrence is.
+        first: Location,
+    },
+    /// A `--set` argument that is not `NAME=VALUE` with a number.
+    #[error("malformed --set '{arg}': {problem}")]
+    MalformedSet {
+        /// The argument text after `--set`.
+        arg: String,
+        /// What is wrong with it.
+        problem: SetProblem,
+    },
+}
+
+/// Chooses the syntax of a parameter file: by extension (`.toml`, `.json`, case-insensitive),
+/// otherwise JSON if the first non-blank character is `{`, else TOML.
+pub fn detect_format(path: &Path, text: &str) -> Format {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .as_deref()
+    {
+        Some("toml") => Format::Toml,
+        Some("json") => Format::Json,
+        _ if text.trim_start().starts_with('{') => Format::Json,
+        _ => Format::Toml,
+    }
+}
+
+/// Reads a parameter file and returns its `(name, value)` pairs in file order.
+///
+/// The syntax is chosen by [`detect_format`]. Every name must be in `known` (exact,
+/// case-sensitive match); every value must be a finite number.
+pub fn load_file<K: AsRef<str>>(path: &Path, known: &[K]) -> Result<ParamList, ParamsError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ParamsError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_str(&text, detect_format(path, &text), path, known)
+}
+
+/// Parses the text of a parameter file; `path` is used only in error messages.
+pub fn parse_str<K: AsRef<str>>(
+    text: &str,
+    format: Format,
+    path: &Path,
+    known: &[K],
+) -> Result<ParamList, ParamsError> {
+    let file = SourceText { text, path };
+    let entries = match format {
+        Format::Toml => toml_entries(&file)?,
+        Format::Json => json_entries(&file)?,
+    };
+    let mut out: ParamList = Vec::with_capacity(entries.len());
+    let mut first_offsets: Vec<usize> = Vec::with_capacity(entries.len());
+    for entry in entries {
+        if let Some(i) = out.iter().position(|(n, _)| *n == entry.name) {
+            return Err(ParamsError::Duplicate {
+                location: file.location(entry.key_offset),
+                name: entry.name,
+                first: file.location(first_offsets[i]),
+            });
+        }
+        check_known(&entry.name, known, || file.location(entry.key_offset))?;
+        let location = || file.location(entry.value_offset);
+        let value = match entry.value {
+            RawValue::Number(raw) => finite_number(&raw, &entry.name, location)?,
+            RawValue::Other(found) => {
+                return Err(ParamsError::NotANumber {
+                    location: location(),
+                    name: entry.name,
+                    found,
+                });
+            }
+        };
+        first_offsets.push(entry.key_offset);
+        out.push((entry.name, value));
+    }
+    Ok(out)
+}
+
+/// Parses one `--set NAME=VALUE` argument (blanks around the name and the value are ignored).
+pub fn parse_set<K: AsRef<str>>(arg: &str, known: &[K]) -> Result<(String, f64), ParamsError> {
+    let malformed = |problem| ParamsError::MalformedSet {
+        arg: arg.to_string(),
+        problem,
+    };
+    let (name, value) = arg
+        .split_once('=')
+        .ok_or_else(|| malformed(SetProblem::MissingEquals))?;
+    let (name, value) = (name.trim(), value.trim());
+    if name.is_empty() {
+        return Err(malformed(SetProblem::EmptyName));
+    }
+    let location = || Location::Set {
+        arg: arg.to_string(),
+    };
+    check_known(name, known, location)?;
+    let number: f64 = value.parse().map_err(|_| {
+        malformed(SetProblem::BadNumber {
+            value: value.to_string(),
+        })
+    })?;
+    if !number.is_finite() {
+        return Err(ParamsError::NotFinite {
+            location: location(),
+            name: name.to_string(),
+            value: value.to_string(),
+        });
+    }
+    Ok((name.to_string(), number))
+}
+
+/// Parses several `--set` arguments, in order; the same name twice is an error.
+pub fn parse_sets<S: AsRef<str>, K: AsRef<str>>(
+    args: &[S],
+    known: &[K],
+) -> Result<ParamList, ParamsError> {
+    let mut out: ParamList = Vec::with_capacity(args.len());
+    for (i, arg) in args.iter().enumerate() {
+        let (name, value) = parse_set(arg.as_ref(), known)?;
+        if let Some(first) = out.iter().position(|(n, _)| *n == name) {
+            return Err(ParamsError::Duplicate {
+                location: Location::Set {
+                    arg: args[i].as_ref().to_string(),
+                },
+                name,
+                first: Location::Set {
+                    arg: args[first].as_ref().to_string(),
+                },
+            });
+        }
+        out.push((name, value));
+    }
+    Ok(out)
+}
+
+/// Applies overrides (e.g. `--set` values) on top of a base list (e.g. a file's): a name already
+/// in `base` gets the new value in place, a new name is appended.
+pub fn apply_overrides(base: &mut ParamList, overrides: &[(String, f64)]) {
+    for (name, value) in overrides {
+        match base.iter_mut().find(|(n, _)| n == name) {
+            Some(slot) => slot.1 = *value,
+            None => base.push((name.clone(), *value)),
+        }
+    }
+}
+
+/// The known names nearest to `name`, at most three: a case-only match first, then
+/// completions (prefix matches), then by edit distance, ties in the order of `known`.
+///
+/// A known name qualifies if one name is a case-insensitive prefix of the other and the shorter
+/// has at least three characters, or if its case-insensitive edit distance to `name` is at most
+/// `max(1, len / 3)` (len in characters of `name`) and no other known name is nearer. So a name
+/// that differs only in case (distance 0) is the only suggestion besides prefix matches.
+pub fn suggest<K: AsRef<str>>(name: &str, known: &[K]) -> Vec<String> {
+    const MAX_SUGGESTIONS: usize = 3;
+    let lower: Vec<char> = name.to_lowercase().chars().collect();
+    let threshold = (lower.len() / 3).max(1);
+    let mut scored: Vec<(usize, usize, &str)> = known
+        .iter()
+        .enumerate()
+        .filter_map(|(i, k)| {
+            let k = k.as_ref();
+            if k == name {
+                return None;
+            }
+            let candidate: Vec<char> = k.to_lowercase().chars().collect();
+            let distance = edit_distance(&lower, &candidate);
+            let shorter = lower.len().min(candidate.len());
+            let prefix = shorter >= 3 && candidate[..shorter] == lower[..shorter];
+            (distance <= threshold || prefix).then_some((distance, i, k))
+        })
+        .collect();
+    // Only the nearest names by distance, plus prefix matches (a longer name often is a
+    // completion, e.g. `I_psi` for `I_psi_tot`, so those come right after a case-only match).
+    let nearest = scored.iter().map(|&(d, _, _)| d).min().unwrap_or(0);
+    let is_prefix = |k: &str| {
+        let candidate: Vec<char> = k.to_lowercase().chars().collect();
+        let shorter = lower.len().min(candidate.len());
+        shorter >= 3 && candidate[..shorter] == lower[..shorter]
+    };
+    scored.retain(|&(d, _, k)| d == nearest || is_prefix(k));
+    scored.sort_by_key(|&(d, i, k)| (d != 0, !is_prefix(k), d, i));
+    scored
+        .into_iter()
+        .take(MAX_SUGGESTIONS)
+        .map(|(_, _, k)| k.to_string())
+        .collect()
+}
+
+/// A one-line message for an unknown name of some kind, e.g.
+/// `unknown parameter 'sigm' (did you mean 'sigma'?)` or
+/// `unknown layout 's3' (expected one of: default, s1, s2)`.
+///
+/// Short lists (at most eight names) are always given in full; for longer ones the nearest names
+/// from [`suggest`] are given, or the full list if none is near.
+pub fn unknown_name_message<K: AsRef<str>>(kind: &str, name: &str, known: &[K]) -> String {
+    const SHORT_LIST: usize = 8;
+    let suggestions = suggest(name, known);
+    if known.len() > SHORT_LIST && !suggestions.is_empty() {
+        let quoted: Vec<String> = suggestions.iter().map(|s| format!("'{s}'")).collect();
+        let alternatives = match quoted.as_slice() {
+            [one] => one.clone(),
+            [init @ .., last] => format!("{} or {last}", init.join(", ")),
+            [] => unreachable!("suggestions is not empty"),
+        };
+        format!("unknown {kind} '{name}' (did you mean {alternatives}?)")
+    } else {
+        let all: Vec<&str> = known.iter().map(|k| k.as_ref()).collect();
+        format!(
+            "unknown {kind} '{name}' (expected one of: {})",
+            all.join(", ")
+        )
+    }
+}
+
+/// Optimal-string-alignment distance between two character sequences.
+fn edit_distance(a: &[char], b: &[char]) -> usize {
+    let width = b.len() + 1;
+    let mut d = vec![0usize; (a.len() + 1) * width];
+    for i in 0..=a.len() {
+        d[i * width] = i;
+    }
+    for (j, cell) in d.iter_mut().enumerate().take(width) {
+        *cell = j;
+    }
+    for i in 1..=a.len() {
+        for j in 1..=b.len() {
+            let cost = usize::from(a[i - 1] != b[j - 1]);
+            let mut best = (d[(i - 1) * width + j] + 1)
+                .min(d[i * width + j - 1] + 1)
+                .min(d[(i - 1) * width + j - 1] + cost);
+            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                best = best.min(d[(i - 2) * width + j - 2] + 1);
+            }
+            d[i * width + j] = best;
+        }
+    }
+    d[a.len() * width + b.len()]
+}
+
+fn check_known<K: AsRef<str>>(
+    name: &str,
+    known: &[K],
+    location: impl FnOnce() -> Location,
+) -> Result<(), ParamsError> {
+    if known.iter().any(|k| k.as_ref() == name) {
+        return Ok(());
+    }
+    Err(ParamsError::Unknown {
+        location: location(),
+        name: name.to_string(),
+        suggestions: suggest(name, known),
+        known: known.iter().map(|k| k.as_ref().to_string()).collect(),
+    })
+}
+
+/// Parses a number as written in a file (TOML float or integer text, JSON number text).
+fn finite_number(
+    raw: &RawNumber,
+    name: &str,
+    location: impl FnOnce() -> Location,
+) -> Result<f64, ParamsError> {
+    let value = match raw {
+        RawNumber::Decimal(text) => text.parse::<f64>().ok(),
+        RawNumber::Integer { digits, radix: 10 } => digits.parse::<f64>().ok(),
+        RawNumber::Integer { digits, radix } => {
+            i128::from_str_radix(digits, *radix).ok().map(|i| i as f64)
+        }
+    };
+    match value {
+        Some(v) if v.is_finite() => Ok(v),
+        _ => Err(ParamsError::NotFinite {
+            location: location(),
+            name: name.to_string(),
+            value: raw.text().to_string(),
+        }),
+    }
+}
+
+/// A file's text with its name, to turn byte offsets into locations.
+struct SourceText<'a> {
+    text: &'a str,
+    path: &'a Path,
+}
+
+impl SourceText<'_> {
+    /// 1-based line and character column of a byte offset.
+    fn line_column(&self, offset: usize) -> (usize, usize) {
+        let mut offset = offset.min(self.text.len());
+        while !self.text.is_char_boundary(offset) {
+            offset -= 1;
+        }
+        let before = &self.text[..offset];
+        let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+        let line = before.matches('\n').count() + 1;
+        let column = before[line_start..].chars().count() + 1;
+        (line, column)
+    }
+
+    fn location(&self, offset: usize) -> Location {
+        let (line, column) = self.line_column(offset);
+        Location::File {
+            path: self.path.to_path_buf(),
+            line,
+            column,
+        }
+    }
+
+    fn malformed(&self, format: Format, offset: usize, message: String) -> ParamsError {
+        let (line, column) = self.line_column(offset);
+        ParamsError::Malformed {
+            path: self.path.to_path_buf(),
+            format,
+            line,
+            column,
+            message,
+        }
+    }
+
+    /// Byte offset of a 1-based line and 1-based byte column (serde_json's positions).
+    fn offset_of(&self, line: usize, byte_column: usize) -> usize {
+        let line_start: usize = self
+            .text
+            .split_inclusive('\n')
+            .take(line.saturating_sub(1))
+            .map(str::len)
+            .sum();
+        line_start + byte_column.saturating_sub(1)
+    }
+}
+
+/// A number's text as written.
+enum RawNumber {
+    /// Decimal text accepted by `f64::from_str` (including `inf`, `nan`).
+    Decimal(String),
+    /// Integer digits in a radix (TOML's `0x`, `0o`, `0b` integers).
+    Integer { digits: String, radix: u32 },
+}
+
+impl RawNumber {
+    fn text(&self) -> &str {
+        match self {
+            RawNumber::Decimal(t) => t,
+            RawNumber::Integer { digits, .. } => digits,
+        }
+    }
+}
+
+enum RawValue {
+    Number(RawNumber),
+    /// Not a number: what it is, with an article ("a string").
+    Other(String),
+}
+
+/// One `name = value` entry of a file, with byte offsets of its key and value.
+struct Entry {
+    name: String,
+    key_offset: usize,
+    value_offset: usize,
+    value: RawValue,
+}
+
+/// A parser message on one line.
+fn one_line(message: &str) -> String {
+    message.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+const PARAMS_TABLE: &str = "params";
+
+fn toml_entries(file: &SourceText<'_>) -> Result<Vec<Entry>, ParamsError> {
+    let root = DeTable::parse(file.text).map_err(|e| {
+        let offset = e.span().map_or(0, |s| s.start);
+        toml_duplicate(file, e.span().unwrap_or(0..0), e.message())
+            .unwrap_or_else(|| file.malformed(Format::Toml, offset, one_line(e.message())))
+    })?;
+    let root = root.get_ref();
+    let table = root
+        .iter()
+        .find(|(k, _)| k.get_ref() == PARAMS_TABLE)
+        .and_then(|(_, v)| v.get_ref().as_table())
+        .unwrap_or(root);
+    let mut entries: Vec<Entry> = table
+        .iter()
+        .map(|(key, value)| Entry {
+            name: key.get_ref().to_string(),
+            key_offset: key.span().start,
+            value_offset: value.span().start,
+            value: match value.get_ref() {
+                DeValue::Float(f) => RawValue::Number(RawNumber::Decimal(f.as_str().to_string())),
+                DeValue::Integer(i) => RawValue::Number(RawNumber::Integer {
+                    digits: i.as_str().to_string(),
+                    radix: i.radix(),
+                }),
+                DeValue::String(_) => RawValue::Other("a string".into()),
+                DeValue::Boolean(_) => RawValue::Other("a boolean".into()),
+                DeValue::Datetime(_) => RawValue::Other("a date-time".into()),
+                DeValue::Array(_) => RawValue::Other("an array".into()),
+                DeValue::Table(_) => RawValue::Other("a table".into()),
+            },
+        })
+        .collect();
+    // The parser's map is sorted by name; the user wants file order.
+    entries.sort_by_key(|e| e.key_offset);
+    Ok(entries)
+}
+
+/// The TOML parser reports a duplicate key as a syntax error at the second occurrence; turn it
+/// into [`ParamsError::Duplicate`] with both positions when the key is a top-level or `[params]`
+/// name (the recovered parse keeps the first occurrence).
+fn toml_duplicate(
+    file: &SourceText<'_>,
+    span: std::ops::Range<usize>,
+    message: &str,
+) -> Option<ParamsError> {
+    if !message.starts_with("duplicate key") {
+        return None;
+    }
+    let offset = span.start;
+    let name = file.text.get(span)?.trim_matches(['"', '\'']);
+    let (recovered, _) = DeTable::parse_recoverable(file.text);
+    let root = recovered.get_ref();
+    let params = root
+        .iter()
+        .find(|(k, _)| k.get_ref() == PARAMS_TABLE)
+        .and_then(|(_, v)| v.get_ref().as_table());
+    let (key, _) = [Some(root), params]
+        .into_iter()
+        .flatten()
+        .flat_map(|t| t.iter())
+        .filter(|(k, _)| k.span().start < offset && k.get_ref() == name)
+        .max_by_key(|(k, _)| k.span().start)?;
+    Some(ParamsError::Duplicate {
+        location: file.location(offset),
+        name: key.get_ref().to_string(),
+        first: file.location(key.span().start),
+    })
+}
+
+fn json_entries(file: &SourceText<'_>) -> Result<Vec<Entry>, ParamsError> {
+    // serde_json checks the syntax and gives its position; `IgnoredAny` does not convert numbers,
+    // so an out-of-range number like 1e400 reaches our own check as "not finite".
+    serde_json::from_str::<IgnoredAny>(file.text).map_err(|e| {
+        let offset = file.offset_of(e.line(), e.column());
+        let message = e.to_string();
+        // serde_json appends " at line L column C"; our prefix already says where.
+        let message = match message.rfind(" at line ") {
+            Some(i) => message[..i].to_string(),
+            None => message,
+        };
+        file.malformed(Format::Json, offset, one_line(&message))
+    })?;
+    let mut scanner = JsonScanner {
+        bytes: file.text.as_bytes(),
+        pos: 0,
+    };
+    scanner.skip_blanks();
+    let root_offset = scanner.pos;
+    let Some(root) = scanner.object() else {
+        return Err(ParamsError::NotATable {
+            location: file.location(root_offset),
+            found: json_kind(file.text.as_bytes().get(root_offset).copied()).to_string(),
+        });
+    };
+    let params = root.iter().find(|e| e.key == PARAMS_TABLE && e.is_object);
+    let members = match params {
+        Some(p) => {
+            let mut inner = JsonScanner {
+                bytes: file.text.as_bytes(),
+                pos: p.value_start,
+            };
+            inner.object().unwrap_or_default()
+        }
+        None => root,
+    };
+    Ok(members
+        .into_iter()
+        .map(|m| {
+            let raw = &file.text[m.value_start..m.value_end];
+            let first = raw.as_bytes().first().copied();
+            let value = match json_kind(first) {
+                "a number" => RawValue::Number(RawNumber::Decimal(raw.to_string())),
+                other => RawValue::Other(other.to_string()),
+            };
+            Entry {
+                name: m.key,
+                key_offset: m.key_start,
+                value_offset: m.value_start,
+                value,
+            }
+        })
+        .collect())
+}
+
+/// The kind of a JSON value from its first byte, with an article.
+fn json_kind(first: Option<u8>) -> &'static str {
+    match first {
+        Some(b'"') => "a string",
+        Some(b'{') => "an object",
+        Some(b'[') => "an array",
+        Some(b't' | b'f') => "a boolean",
+        Some(b'n') => "null",
+        Some(_) => "a number",
+        None => "nothing",
+    }
+}
+
+/// One member of a JSON object: its key (unescaped) and byte ranges.
+struct JsonMember {
+    key: String,
+    key_start: usize,
+    value_start: usize,
+    value_end: usize,
+    is_object: bool,
+}
+
+/// A minimal scanner over JSON text that serde_json has already accepted: it only finds where
+/// members and values start and end (serde_json gives no positions for valid documents).
+struct JsonScanner<'a> {
+    bytes: &'a [u8],
+    pos: usize,
+}
+
+impl JsonScanner<'_> {
+    fn skip_blanks(&mut self) {
+        while self
+            .bytes
+            .get(self.pos)
+            .is_some_and(|b| b.is_ascii_whitespace())
+        {
+            self.pos += 1;
+        }
+    }
+
+    fn peek(&self) -> Option<u8> {
+        self.bytes.get(self.pos).copied()
+    }
+
+    /// Members of the object starting at `pos`, or `None` if no object starts there.
+    fn object(&mut self) -> Option<Vec<JsonMember>> {
+        if self.peek() != Some(b'{') {
+            return None;
+        }
+        self.pos += 1;
+        let mut members = Vec::new();
+        loop {
+            self.skip_blanks();
+            match self.peek()? {
+                b'}' => {
+                    self.pos += 1;
+                    return Some(members);
+                }
+                b',' => self.pos += 1,
+                b'"' => {
+                    let key_start = self.pos;
+                    self.skip_string()?;
+                    let key = serde_json::from_slice(&self.bytes[key_start..self.pos]).ok()?;
+                    self.skip_blanks();
+                    if self.peek()? != b':' {
+                        return None;
+                    }
+                    self.pos += 1;
+                    self.skip_blanks();
+                    let value_start = self.pos;
+                    let is_object = self.peek()? == b'{';
+                    self.skip_value()?;
+                    members.push(JsonMember {
+                        key,
+                        key_start,
+                        value_start,
+                        value_end: self.pos,
+                        is_object,
+                    });
+                }
+                _ => return None,
+            }
+        }
+    }
+
+    /// Skips a string starting at its opening quote.
+    fn skip_string(&mut self) -> Option<()> {
+        self.pos += 1;
+        loop {
+            match self.peek()? {
+                b'\\' => self.pos += 2,
+                b'"' => {
+                    self.pos += 1;
+                    return Some(());
+                }
+                _ => self.pos += 1,
+            }
+        }
+    }
+
+    /// Skips any value: strings, nested containers, or a scalar up to its delimiter.
+    fn skip_value(&mut self) -> Option<()> {
+        match self.peek()? {
+            b'"' => self.skip_string(),
+            b'{' | b'[' => {
+                let mut depth = 0usize;
+                loop {
+                    match self.peek()? {
+                        b'"' => {
+                            self.skip_string()?;
+                            continue;
+                        }
+                        b'{' | b'[' => depth += 1,
+                        b'}' | b']' => {
+                            depth -= 1;
+                            if depth == 0 {
+                                self.pos += 1;
+                                return Some(());
+                            }
+                        }
+                        _ => {}
+                    }
+                    self.pos += 1;
+                }
+            }
+            _ => {
+                while self
+                    .peek()
+                    .is_some_and(|b| !matches!(b, b',' | b'}' | b']') && !b.is_ascii_whitespace())
+                {
+                    self.pos += 1;
+                }
+                Some(())
+            }
+        }
+    }
+}
