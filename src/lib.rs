@@ -4,6 +4,8 @@
 #![warn(missing_docs)]
 
 pub mod cli;
+pub mod experiment;
+pub mod fokker;
 pub mod gear;
 pub mod hand;
 pub mod paper;

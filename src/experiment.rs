@@ -1,0 +1,172 @@
+//! The paper's experiment on the Fokker 100 gear: α(0) = 0.1 rad, all other states 0; the
+//! torsional response ψ(t) over 0 ≤ t ≤ 0.5 s and its metrics (MODEL.md, "The experiment").
+//!
+//! - ψ_peak = max |ψ(t)| over the window, t_ψpeak its time;
+//! - t_settle: the time after which |ψ| stays within ±10 % of a reference amplitude (the
+//!   paper's printed ψ*_peak = 0.015 rad by default, see [`BandReference`]);
+//! - the second peak: the largest excursion of the sign opposite to the main peak, after it;
+//! - Λ_max = max |Λ(t)|, Λ = ½ k_v s (φ + f_a′ η) / F_z0, the tyre-pressure ratio;
+//! - v₁(t) = σ α(t), the tyre's lateral deflection.
+//!
+//! Every output is linear in the state, so each is a weight vector for the solver's metrics,
+//! which locate peaks and band crossings by root-finding on the exact solution.
+
+use crate::fokker::{self, Backend};
+use crate::hand::{GearParams, Layout};
+use crate::paper;
+use nalgebra::SVector;
+use solver::metrics::{
+    self, Method, PAPER_BAND_FRACTION, PAPER_INITIAL_ALPHA, PAPER_WINDOW, ResponseMetrics,
+    ResponseSpec,
+};
+use solver::{LinearModel, SolverError, StateNames};
+
+/// What the ±10 % settling band is taken around.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BandReference {
+    /// The paper's printed nominal peak of the default system, 0.015 rad.
+    Paper,
+    /// The default device's computed peak on the same gear parameters.
+    ComputedDefault,
+    /// A given amplitude in rad.
+    Value(f64),
+}
+
+/// The experiment's settings; [`Experiment::default`] is the paper's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Experiment {
+    /// Window end T [s]; default 0.5 s.
+    pub window: f64,
+    /// Initial tyre deflection angle α(0) [rad]; default 0.1 rad.
+    pub alpha0: f64,
+    /// Band half-width as a fraction of the reference amplitude; default 0.1.
+    pub band_fraction: f64,
+    /// The band's reference amplitude; default [`BandReference::Paper`].
+    pub band_reference: BandReference,
+    /// How responses are computed; default exact propagation.
+    pub method: Method,
+    /// Which implementation of the model runs; default the generated code.
+    pub backend: Backend,
+}
+
+impl Default for Experiment {
+    fn default() -> Self {
+        Experiment {
+            window: PAPER_WINDOW,
+            alpha0: PAPER_INITIAL_ALPHA,
+            band_fraction: PAPER_BAND_FRACTION,
+            band_reference: BandReference::Paper,
+            method: Method::default(),
+            backend: Backend::default(),
+        }
+    }
+}
+
+/// Why an evaluation failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ExperimentError {
+    /// A parameter the model cannot use.
+    #[error("{0}")]
+    Params(String),
+    /// The solver rejected the problem.
+    #[error("{0}")]
+    Solver(#[from] SolverError),
+    /// The band reference is not a positive finite amplitude.
+    #[error("band reference must be a positive amplitude in rad, got {0}")]
+    BadBandReference(f64),
+}
+
+/// The metrics of one response.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Metrics {
+    /// ψ_peak = max |ψ| [rad].
+    pub psi_peak: f64,
+    /// Time of ψ_peak [s].
+    pub t_psi_peak: f64,
+    /// t_settle [s]; `None` if |ψ| is still outside the band at the window's end.
+    pub t_settle: Option<f64>,
+    /// The settling band's half-width [rad].
+    pub band: f64,
+    /// The second peak [rad] (0 if there is none).
+    pub second_peak: f64,
+    /// Λ_max as a fraction (0.1753 = 17.53 %).
+    pub lambda_max: f64,
+    /// max |v₁| = max σ |α| [m].
+    pub v1_max: f64,
+}
+
+impl Experiment {
+    /// The band's half-width [rad] for gear parameters `p` (needs one default-device run for
+    /// [`BandReference::ComputedDefault`]).
+    pub fn band(&self, p: &GearParams) -> Result<f64, ExperimentError> {
+        let reference = match self.band_reference {
+            BandReference::Paper => paper::PSI_PEAK_NOMINAL,
+            BandReference::Value(v) => v,
+            BandReference::ComputedDefault => {
+                let mut d = *p;
+                let row = paper::reported(paper::Case::Default);
+                d.k = row.k;
+                d.c = row.c;
+                let fixed = Experiment {
+                    band_reference: BandReference::Paper,
+                    ..*self
+                };
+                fixed.psi(&d, Layout::Default)?.peak
+            }
+        };
+        if !(reference.is_finite() && reference > 0.0) {
+            return Err(ExperimentError::BadBandReference(reference));
+        }
+        Ok(self.band_fraction * reference)
+    }
+
+    /// The metrics of ψ alone: the optimisers' hot call (one response).
+    pub fn psi(&self, p: &GearParams, layout: Layout) -> Result<ResponseMetrics, ExperimentError> {
+        let band = self.band(p)?;
+        let model = fokker::build(p, layout, self.backend).map_err(ExperimentError::Params)?;
+        crate::with_gear_model!(&model, m => self.run(m, &[("psi", 1.0)], band))
+    }
+
+    /// Every metric of the response (three runs: ψ, Λ and v₁).
+    pub fn evaluate(&self, p: &GearParams, layout: Layout) -> Result<Metrics, ExperimentError> {
+        let band = self.band(p)?;
+        let model = fokker::build(p, layout, self.backend).map_err(ExperimentError::Params)?;
+        let lambda_w = fokker::lambda_weights(p);
+        let (psi, lambda, v1) = crate::with_gear_model!(&model, m => (
+            self.run(m, &[("psi", 1.0)], band)?,
+            self.run(m, &lambda_w, band)?,
+            self.run(m, &[("alpha", p.sigma)], band)?,
+        ));
+        Ok(Metrics {
+            psi_peak: psi.peak,
+            t_psi_peak: psi.peak_time,
+            t_settle: psi.settling_time(),
+            band,
+            second_peak: psi.second_peak,
+            lambda_max: lambda.peak,
+            v1_max: v1.peak,
+        })
+    }
+
+    /// The metrics of the output Σ weight · state(name).
+    fn run<const N: usize, M: LinearModel<N> + StateNames>(
+        &self,
+        m: &M,
+        weights: &[(&str, f64)],
+        band: f64,
+    ) -> Result<ResponseMetrics, ExperimentError> {
+        let mut output = SVector::<f64, N>::zeros();
+        for (name, weight) in weights {
+            output[fokker::index(m, name).map_err(ExperimentError::Params)?] += weight;
+        }
+        let mut x0 = SVector::<f64, N>::zeros();
+        x0[fokker::index(m, "alpha").map_err(ExperimentError::Params)?] = self.alpha0;
+        let spec = ResponseSpec {
+            x0,
+            output,
+            window: self.window,
+            band,
+        };
+        Ok(metrics::evaluate_response(m, &spec, &self.method)?)
+    }
+}

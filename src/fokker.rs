@@ -1,0 +1,67 @@
+//! Building a Fokker 100 gear model for a layout, from either implementation.
+//!
+//! The study runs on the code generated from the specs in [`crate::gear`]; the hand-written
+//! model of [`crate::hand`] is the reference it is checked and benchmarked against. Both sit
+//! behind [`GearModel`], an enum over the concrete models (8 states for the default and S1
+//! layouts, 9 for S2), and [`with_gear_model!`](crate::with_gear_model) runs the same generic
+//! code on whichever one it holds.
+
+use crate::hand::{FokkerS1, FokkerS2, GearParams, Layout};
+use solver::StateNames;
+
+/// Which implementation of the model equations runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Backend {
+    /// The code generated at compile time from the spec (the product).
+    #[default]
+    Generated,
+    /// The hand-written equations 6–10 (the reference).
+    Hand,
+}
+
+/// A built gear model of one layout.
+#[derive(Debug, Clone)]
+pub enum GearModel {
+    /// Hand-written, default or S1 layout.
+    HandS1(FokkerS1),
+    /// Hand-written, S2 layout.
+    HandS2(FokkerS2),
+}
+
+/// Runs `$body` with `$m` bound to the concrete model inside a [`GearModel`].
+#[macro_export]
+macro_rules! with_gear_model {
+    ($model:expr, $m:ident => $body:expr) => {
+        match $model {
+            $crate::fokker::GearModel::HandS1($m) => $body,
+            $crate::fokker::GearModel::HandS2($m) => $body,
+        }
+    };
+}
+
+/// Builds the model of `layout` with parameters `p`; the error names the offending parameter.
+pub fn build(p: &GearParams, layout: Layout, backend: Backend) -> Result<GearModel, String> {
+    // The generated backend joins here once the specs compile; until then both run the hand
+    // model, which is why `backend` is not yet read.
+    let _ = backend;
+    match layout {
+        Layout::Default | Layout::S1 => FokkerS1::new(p).map(GearModel::HandS1),
+        Layout::S2 => FokkerS2::new(p).map(GearModel::HandS2),
+    }
+    .map_err(|e| e.to_string())
+}
+
+/// The index of state `name` in `m`'s state vector.
+///
+/// Every Fokker model has the states psi, eta, phi, alpha and eps; asking for another is a
+/// programming error, reported rather than panicking.
+pub fn index<M: StateNames + ?Sized>(m: &M, name: &str) -> Result<usize, String> {
+    m.state_index(name)
+        .ok_or_else(|| format!("the model has no state called '{name}'"))
+}
+
+/// Weights of Λ = ½ k_v s (φ + f_a′ η) / F_z0 on the states φ and η.
+pub fn lambda_weights(p: &GearParams) -> [(&'static str, f64); 2] {
+    let g = 0.5 * p.k_v * p.s / p.F_z0;
+    [("phi", g), ("eta", g * p.f_a1)]
+}
