@@ -3,7 +3,9 @@
 //! The Fokker 100 main-landing-gear model, the paper's study and its report.
 #![warn(missing_docs)]
 
+pub mod calibration;
 pub mod cli;
+pub mod device_opt;
 pub mod experiment;
 pub mod fokker;
 pub mod gear;

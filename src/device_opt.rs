@@ -1,0 +1,309 @@
+//! Optimising the shimmy-suppression device (MODEL.md, "The experiment"):
+//!
+//! minimise ψ_peak(k, c[, b])  subject to  t_settle ≤ t_max  (and, for †, second peak ≤ bound)
+//!
+//! over the device values, searched in log coordinates (they span decades). The stages follow
+//! the paper, pattern search then Nelder–Mead (its `patternsearch` then `fminsearch`), and add a
+//! Clarabel trust-region refinement that never returns a worse or less feasible point.
+//!
+//! Scaling: the objective is ψ_peak / 0.015 rad and the constraints are relative,
+//! (t_settle − t_max) / t_max and (second peak − bound) / bound, so that the optimisers' unit
+//! tolerances mean the same thing for each. A response that never settles inside the window
+//! counts as settling at the window's end (a violation, never a silently feasible point).
+
+use crate::experiment::{Experiment, ExperimentError, Metrics};
+use crate::hand::{GearParams, Layout};
+use crate::paper;
+use solver::optimise::{
+    self, NelderMeadSettings, OptimError, PatternSearchSettings, Problem, RefineSettings, Space,
+    Variable,
+};
+
+/// Device values k [N m/rad], c [N m s/rad], b [kg m²] (b is 0 and unused without an inerter).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Device {
+    /// Spring.
+    pub k: f64,
+    /// Damper.
+    pub c: f64,
+    /// Inerter.
+    pub b: f64,
+}
+
+impl Device {
+    /// The device values of gear parameters `p`.
+    pub fn of(p: &GearParams) -> Self {
+        Device {
+            k: p.k,
+            c: p.c,
+            b: p.b,
+        }
+    }
+
+    /// `p` with this device fitted.
+    pub fn fitted_to(&self, p: &GearParams) -> GearParams {
+        GearParams {
+            k: self.k,
+            c: self.c,
+            b: self.b,
+            ..*p
+        }
+    }
+}
+
+/// Settings of a device optimisation; [`DeviceOptSettings::default`] is the paper's problem.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DeviceOptSettings {
+    /// Settling-time limit [s]; default 0.110 s.
+    pub t_settle_max: f64,
+    /// Second-peak bound [rad] for the † problems; default none.
+    pub second_peak_max: Option<f64>,
+    /// Bounds of k; default [1e3, 1e8] N m/rad.
+    pub k_bounds: (f64, f64),
+    /// Bounds of c; default [1e2, 1e6] N m s/rad.
+    pub c_bounds: (f64, f64),
+    /// Bounds of b; default [1, 1e4] kg m².
+    pub b_bounds: (f64, f64),
+    /// Starting b for S2 when the start device has none; default 10 kg m².
+    pub b_start: f64,
+    /// Pattern search; default MATLAB's defaults (see `solver::optimise::pattern`).
+    pub pattern: PatternSearchSettings,
+    /// Nelder–Mead fine-tuning, `None` to skip; default fminsearch's defaults.
+    pub nelder_mead: Option<NelderMeadSettings>,
+    /// Clarabel refinement, `None` to skip; default `RefineSettings::default()`.
+    pub refine: Option<RefineSettings>,
+}
+
+impl Default for DeviceOptSettings {
+    fn default() -> Self {
+        DeviceOptSettings {
+            t_settle_max: paper::T_SETTLE_MAX,
+            second_peak_max: None,
+            k_bounds: (1e3, 1e8),
+            c_bounds: (1e2, 1e6),
+            b_bounds: (1.0, 1e4),
+            b_start: 10.0,
+            pattern: PatternSearchSettings::default(),
+            nelder_mead: Some(NelderMeadSettings::default()),
+            refine: Some(RefineSettings::default()),
+        }
+    }
+}
+
+/// What one stage of the optimisation reached.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stage {
+    /// "pattern search", "nelder-mead" or "refine".
+    pub name: &'static str,
+    /// The device it returned.
+    pub device: Device,
+    /// ψ_peak there [rad].
+    pub psi_peak: f64,
+    /// Largest relative constraint violation there (0 if feasible).
+    pub max_violation: f64,
+    /// Evaluations the stage used.
+    pub evaluations: usize,
+    /// How the stage ended, as its optimiser reported it.
+    pub status: String,
+}
+
+/// The outcome of [`optimise_device`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct DeviceOptimum {
+    /// The layout optimised.
+    pub layout: Layout,
+    /// The best device found (the best feasible stage result; the least violating if none is).
+    pub device: Device,
+    /// Its metrics.
+    pub metrics: Metrics,
+    /// Whether it meets every constraint.
+    pub feasible: bool,
+    /// Each stage in order.
+    pub stages: Vec<Stage>,
+    /// Evaluations over all stages.
+    pub evaluations: usize,
+}
+
+/// Why an optimisation could not run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DeviceOptError {
+    /// The optimiser rejected its input (bounds, start, settings).
+    #[error("optimiser: {0}")]
+    Optimiser(#[from] OptimError),
+    /// The model could not be evaluated at the result.
+    #[error("{0}")]
+    Experiment(#[from] ExperimentError),
+    /// Layout without a device to optimise... every layout has one; this guards S2's b.
+    #[error("{0}")]
+    Setting(String),
+}
+
+/// The device problem in the optimisers' terms.
+struct DeviceProblem<'a> {
+    gear: &'a GearParams,
+    layout: Layout,
+    experiment: &'a Experiment,
+    t_settle_max: f64,
+    second_peak_max: Option<f64>,
+}
+
+impl DeviceProblem<'_> {
+    fn device(&self, x: &[f64]) -> Device {
+        Device {
+            k: x[0],
+            c: x[1],
+            b: if self.layout.has_inerter() { x[2] } else { 0.0 },
+        }
+    }
+}
+
+impl Problem for DeviceProblem<'_> {
+    fn num_constraints(&self) -> usize {
+        1 + usize::from(self.second_peak_max.is_some())
+    }
+
+    fn evaluate(&mut self, x: &[f64], c: &mut [f64]) -> f64 {
+        let p = self.device(x).fitted_to(self.gear);
+        match self.experiment.psi(&p, self.layout) {
+            Ok(m) => {
+                let t_settle = m.settling_time().unwrap_or(self.experiment.window);
+                c[0] = (t_settle - self.t_settle_max) / self.t_settle_max;
+                if let Some(bound) = self.second_peak_max {
+                    c[1] = (m.second_peak - bound) / bound;
+                }
+                m.peak / paper::PSI_PEAK_NOMINAL
+            }
+            // A device the model rejects is infeasible, never optimal.
+            Err(_) => {
+                c.iter_mut().for_each(|ci| *ci = f64::INFINITY);
+                f64::INFINITY
+            }
+        }
+    }
+}
+
+/// Optimises the device of `layout` on gear `gear` from device `start`.
+pub fn optimise_device(
+    gear: &GearParams,
+    layout: Layout,
+    start: Device,
+    experiment: &Experiment,
+    settings: &DeviceOptSettings,
+) -> Result<DeviceOptimum, DeviceOptError> {
+    let mut vars = vec![
+        Variable::log("k", settings.k_bounds.0, settings.k_bounds.1),
+        Variable::log("c", settings.c_bounds.0, settings.c_bounds.1),
+    ];
+    let mut x0 = vec![start.k, start.c];
+    if layout.has_inerter() {
+        vars.push(Variable::log("b", settings.b_bounds.0, settings.b_bounds.1));
+        x0.push(if start.b > 0.0 {
+            start.b
+        } else {
+            settings.b_start
+        });
+    }
+    let space = Space::new(vars)?;
+    let mut problem = DeviceProblem {
+        gear,
+        layout,
+        experiment,
+        t_settle_max: settings.t_settle_max,
+        second_peak_max: settings.second_peak_max,
+    };
+
+    let mut stages = Vec::new();
+    let ps = optimise::pattern_search(&mut problem, &space, &x0, &settings.pattern)?;
+    stages.push(stage(
+        "pattern search",
+        &problem,
+        &ps.x,
+        ps.f,
+        ps.max_violation,
+        ps.evaluations,
+        format!("{:?}", ps.status),
+    ));
+    let mut best = (ps.x.clone(), ps.f, ps.max_violation);
+
+    if let Some(nm) = &settings.nelder_mead {
+        let r = optimise::nelder_mead(&mut problem, &space, &best.0, nm)?;
+        stages.push(stage(
+            "nelder-mead",
+            &problem,
+            &r.x,
+            r.f,
+            r.max_violation,
+            r.evaluations,
+            format!("{:?}", r.status),
+        ));
+        if better(r.f, r.max_violation, best.1, best.2) {
+            best = (r.x, r.f, r.max_violation);
+        }
+    }
+    if let Some(rs) = &settings.refine {
+        let r = optimise::refine(&mut problem, &space, &best.0, rs)?;
+        let status = format!(
+            "{:?} (last QP: {:?}; KKT {})",
+            r.status,
+            r.qp_status,
+            r.kkt
+                .map(|k| format!(
+                    "stationarity {:.2e}, feasibility {:.2e}",
+                    k.stationarity, k.feasibility
+                ))
+                .unwrap_or_else(|| "not evaluated".into())
+        );
+        stages.push(stage(
+            "refine",
+            &problem,
+            &r.x,
+            r.f,
+            r.max_violation,
+            r.evaluations,
+            status,
+        ));
+        if better(r.f, r.max_violation, best.1, best.2) {
+            best = (r.x, r.f, r.max_violation);
+        }
+    }
+
+    let device = problem.device(&best.0);
+    let metrics = experiment.evaluate(&device.fitted_to(gear), layout)?;
+    Ok(DeviceOptimum {
+        layout,
+        device,
+        metrics,
+        feasible: best.2 <= 0.0,
+        evaluations: stages.iter().map(|s| s.evaluations).sum(),
+        stages,
+    })
+}
+
+/// Feasible beats infeasible; among feasible, lower ψ_peak; among infeasible, less violation.
+fn better(f: f64, viol: f64, best_f: f64, best_viol: f64) -> bool {
+    match (viol <= 0.0, best_viol <= 0.0) {
+        (true, true) => f < best_f,
+        (true, false) => true,
+        (false, true) => false,
+        (false, false) => viol < best_viol,
+    }
+}
+
+fn stage(
+    name: &'static str,
+    problem: &DeviceProblem<'_>,
+    x: &[f64],
+    f: f64,
+    max_violation: f64,
+    evaluations: usize,
+    status: String,
+) -> Stage {
+    Stage {
+        name,
+        device: problem.device(x),
+        psi_peak: f * paper::PSI_PEAK_NOMINAL,
+        max_violation,
+        evaluations,
+        status,
+    }
+}
