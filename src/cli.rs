@@ -40,15 +40,6 @@ pub enum LayoutArg {
     S2,
 }
 
-/// What the ±10 % settling band is taken around.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum BandRefArg {
-    /// The paper's printed nominal peak, 0.015 rad (band ±0.0015 rad).
-    Paper,
-    /// The default device's computed peak on the same gear parameters.
-    Computed,
-}
-
 /// Parameter options shared by every subcommand that runs the model.
 #[derive(Debug, Clone, Args)]
 pub struct ParamArgs {

@@ -170,3 +170,61 @@ impl Experiment {
         Ok(metrics::evaluate_response(m, &spec, &self.method)?)
     }
 }
+
+/// A sampled time history of every state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeHistory {
+    /// State names, in column order.
+    pub names: Vec<&'static str>,
+    /// Sample times [s].
+    pub t: Vec<f64>,
+    /// `states[i][j]`: state j at time t[i].
+    pub states: Vec<Vec<f64>>,
+}
+
+impl TimeHistory {
+    /// The column of state `name`, if the model has it.
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let j = self.names.iter().position(|n| *n == name)?;
+        Some(self.states.iter().map(|row| row[j]).collect())
+    }
+}
+
+impl Experiment {
+    /// The response sampled at `samples` equally spaced times over the window (exact
+    /// propagation, whatever `self.method` says: plots and CSV want the true solution).
+    pub fn time_history(
+        &self,
+        p: &GearParams,
+        layout: Layout,
+        samples: usize,
+    ) -> Result<TimeHistory, ExperimentError> {
+        let model = fokker::build(p, layout, self.backend).map_err(ExperimentError::Params)?;
+        crate::with_gear_model!(&model, m => self.sample(m, samples))
+    }
+
+    fn sample<const N: usize, M: LinearModel<N> + StateNames>(
+        &self,
+        m: &M,
+        samples: usize,
+    ) -> Result<TimeHistory, ExperimentError> {
+        use solver::DenseOutput;
+        let mut x0 = SVector::<f64, N>::zeros();
+        x0[fokker::index(m, "alpha").map_err(ExperimentError::Params)?] = self.alpha0;
+        let traj = solver::propagate_exact(
+            &m.state_matrix(),
+            &x0,
+            self.window,
+            &solver::ExactSettings::default(),
+        )?;
+        let rows = traj.sample_uniform(samples);
+        Ok(TimeHistory {
+            names: m.state_names().to_vec(),
+            t: rows.iter().map(|(t, _)| *t).collect(),
+            states: rows
+                .iter()
+                .map(|(_, x)| x.iter().copied().collect())
+                .collect(),
+        })
+    }
+}

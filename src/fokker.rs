@@ -51,6 +51,25 @@ pub fn build(p: &GearParams, layout: Layout, backend: Backend) -> Result<GearMod
     .map_err(|e| e.to_string())
 }
 
+/// A concrete gear model that can be rebuilt from parameters (for sweeps over a parameter,
+/// such as the speed in a stability scan).
+pub trait GearBuild: Sized {
+    /// Builds the model; the error names the offending parameter.
+    fn build(p: &GearParams) -> Result<Self, String>;
+}
+
+impl GearBuild for FokkerS1 {
+    fn build(p: &GearParams) -> Result<Self, String> {
+        FokkerS1::new(p).map_err(|e| e.to_string())
+    }
+}
+
+impl GearBuild for FokkerS2 {
+    fn build(p: &GearParams) -> Result<Self, String> {
+        FokkerS2::new(p).map_err(|e| e.to_string())
+    }
+}
+
 /// The index of state `name` in `m`'s state vector.
 ///
 /// Every Fokker model has the states psi, eta, phi, alpha and eps; asking for another is a

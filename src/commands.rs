@@ -1,0 +1,325 @@
+//! The subcommands of the `shimmy` CLI, as library functions (so tests can call them).
+//!
+//! Every failure is a [`CliError`]: one line for the user, exit code 2 from `main`.
+
+use crate::calibration::{self, CalibrationSettings};
+use crate::cli::{
+    CalibrateArgs, Command, LayoutArg, MethodArg, OptimiseArgs, ParamArgs,
+    SimulateArgs, StabilityArgs,
+};
+use crate::device_opt::{self, Device, DeviceOptSettings};
+use crate::experiment::{BandReference, Experiment};
+use crate::hand::{GearParams, Layout};
+use crate::paper::Case;
+use crate::params_io;
+use crate::study;
+use serde_json::json;
+use solver::integrate::{Dp5Settings, Rk4Settings};
+use solver::metrics::Method;
+use std::io::Write;
+
+/// A user-facing failure: printed as one line, exit code 2.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct CliError(pub String);
+
+impl CliError {
+    fn from<E: std::fmt::Display>(e: E) -> Self {
+        CliError(e.to_string())
+    }
+}
+
+/// Runs one subcommand, writing its output to `out`.
+pub fn run(command: Command, out: &mut dyn Write) -> Result<(), CliError> {
+    match command {
+        Command::Reproduce(a) => crate::reproduce::run(&a, out),
+        Command::Simulate(a) => simulate(&a, out),
+        Command::Optimise(a) => optimise(&a, out),
+        Command::Stability(a) => stability(&a, out),
+        Command::Calibrate(a) => calibrate(&a, out),
+    }
+}
+
+/// The layout a command-line name stands for.
+pub fn layout(arg: LayoutArg) -> Layout {
+    match arg {
+        LayoutArg::Default => Layout::Default,
+        LayoutArg::S1 => Layout::S1,
+        LayoutArg::S2 => Layout::S2,
+    }
+}
+
+/// The device a layout starts with: the default damper for `default` and `s1`, the paper's
+/// S2 device for `s2` (S2 needs an inerter, b > 0).
+pub fn layout_device(layout: Layout) -> Device {
+    match layout {
+        Layout::Default | Layout::S1 => study::paper_device(Case::Default),
+        Layout::S2 => study::paper_device(Case::S2),
+    }
+}
+
+/// Gear parameters from the defaults, the layout's device, `--params FILE` and `--set`s, in
+/// that order.
+pub fn gear_params(args: &ParamArgs, layout: Layout) -> Result<GearParams, CliError> {
+    let mut p = layout_device(layout).fitted_to(&GearParams::default());
+    let known = GearParams::NAMES;
+    let mut values = match &args.params {
+        Some(path) => params_io::load_file(path, &known).map_err(CliError::from)?,
+        None => Vec::new(),
+    };
+    let sets = params_io::parse_sets(&args.set, &known).map_err(CliError::from)?;
+    params_io::apply_overrides(&mut values, &sets);
+    for (name, value) in values {
+        // Every name was checked against `known` by params_io.
+        if !p.set(&name, value) {
+            return Err(CliError(format!("unknown parameter '{name}'")));
+        }
+    }
+    p.validate(layout).map_err(CliError::from)?;
+    Ok(p)
+}
+
+/// The experiment the parameter options ask for.
+pub fn experiment(args: &ParamArgs) -> Result<Experiment, CliError> {
+    let band_reference = match args.band_ref.as_str() {
+        "paper" => BandReference::Paper,
+        "computed" => BandReference::ComputedDefault,
+        other => match other.parse::<f64>() {
+            Ok(v) if v.is_finite() && v > 0.0 => BandReference::Value(v),
+            _ => {
+                return Err(CliError(format!(
+                    "--band-ref '{other}' is neither 'paper', 'computed' nor a positive amplitude in rad"
+                )));
+            }
+        },
+    };
+    Ok(Experiment {
+        band_reference,
+        ..Default::default()
+    })
+}
+
+fn method(arg: MethodArg) -> Method {
+    match arg {
+        MethodArg::Exact => Method::default(),
+        MethodArg::Dp5 => Method::Dp5(Dp5Settings::default()),
+        // 10 µs steps: RK4's error is then ~1e-10 of the response (see tests/fokker_solver.rs).
+        MethodArg::Rk4 => Method::Rk4(Rk4Settings::with_step(1e-5).unwrap_or_default()),
+    }
+}
+
+fn print_json(out: &mut dyn Write, value: &serde_json::Value) -> Result<(), CliError> {
+    let text = serde_json::to_string_pretty(value).map_err(CliError::from)?;
+    writeln!(out, "{text}").map_err(CliError::from)
+}
+
+fn write_line(out: &mut dyn Write, line: &str) -> Result<(), CliError> {
+    writeln!(out, "{line}").map_err(CliError::from)
+}
+
+/// `shimmy simulate`.
+pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    let layout = layout(a.layout);
+    let p = gear_params(&a.params, layout)?;
+    let exp = Experiment {
+        method: method(a.method),
+        ..experiment(&a.params)?
+    };
+    let m = exp.evaluate(&p, layout).map_err(CliError::from)?;
+    let scan = study::stability_scan(&p, layout, (p.V * 0.999, p.V * 1.001)).map_err(CliError::from)?;
+    if let Some(path) = &a.csv {
+        let h = exp.time_history(&p, layout, study::HISTORY_SAMPLES).map_err(CliError::from)?;
+        crate::reproduce::write_csv(&h, path)?;
+    }
+    if a.json {
+        print_json(
+            out,
+            &json!({
+                "layout": layout.name(),
+                "k": p.k, "c": p.c, "b": if layout.has_inerter() { p.b } else { 0.0 },
+                "psi_peak": m.psi_peak,
+                "t_psi_peak": m.t_psi_peak,
+                "t_settle": m.t_settle,
+                "band": m.band,
+                "second_peak": m.second_peak,
+                "lambda_max": m.lambda_max,
+                "v1_max": m.v1_max,
+                "eigenvalues": scan.eigenvalues,
+            }),
+        )
+    } else {
+        write_line(out, &format!("layout {layout}: k = {:.4e}, c = {:.4e}{}", p.k, p.c,
+            if layout.has_inerter() { format!(", b = {:.4e}", p.b) } else { String::new() }))?;
+        write_line(out, &format!("psi_peak    {:.6} rad at {:.4} s", m.psi_peak, m.t_psi_peak))?;
+        write_line(out, &format!("t_settle    {} (band ±{:.5} rad)",
+            m.t_settle.map_or("not settled in the window".into(), |t| format!("{t:.5} s")), m.band))?;
+        write_line(out, &format!("second peak {:.6} rad", m.second_peak))?;
+        write_line(out, &format!("lambda_max  {:.3} %", 100.0 * m.lambda_max))?;
+        let max_re = scan.eigenvalues.iter().map(|z| z[0]).fold(f64::NEG_INFINITY, f64::max);
+        write_line(out, &format!("max Re(eigenvalue) {max_re:.3} 1/s ({})", if max_re < 0.0 { "stable" } else { "UNSTABLE" }))
+    }
+}
+
+/// `shimmy optimise`.
+pub fn optimise(a: &OptimiseArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    let layout = layout(a.layout);
+    if layout == Layout::Default {
+        return Err(CliError("layout 'default' has fixed device values; optimise 's1' or 's2'".into()));
+    }
+    let gear = gear_params(&a.params, layout)?;
+    let exp = experiment(&a.params)?;
+    if !(a.t_settle_max.is_finite() && a.t_settle_max > 0.0) {
+        return Err(CliError(format!("--t-settle-max must be a positive time in s, got {}", a.t_settle_max)));
+    }
+    let bound = match a.second_peak.as_deref() {
+        None => None,
+        Some("paper") => {
+            let case = if layout == Layout::S1 { Case::S1Dagger } else { Case::S2Dagger };
+            let p = study::paper_device(case).fitted_to(&gear);
+            Some(exp.psi(&p, layout).map_err(CliError::from)?.second_peak)
+        }
+        Some(v) => match v.parse::<f64>() {
+            Ok(x) if x.is_finite() && x > 0.0 => Some(x),
+            _ => return Err(CliError(format!("--second-peak '{v}' is not a positive amplitude in rad"))),
+        },
+    };
+    let settings = DeviceOptSettings {
+        t_settle_max: a.t_settle_max,
+        second_peak_max: bound,
+        ..Default::default()
+    };
+    let start = study::paper_device(Case::Default);
+    let r = device_opt::optimise_device(&gear, layout, start, &exp, &settings).map_err(CliError::from)?;
+    if a.json {
+        print_json(
+            out,
+            &json!({
+                "layout": layout.name(),
+                "k": r.device.k, "c": r.device.c, "b": r.device.b,
+                "psi_peak": r.metrics.psi_peak,
+                "t_settle": r.metrics.t_settle,
+                "second_peak": r.metrics.second_peak,
+                "second_peak_bound": bound,
+                "t_settle_max": a.t_settle_max,
+                "feasible": r.feasible,
+                "evaluations": r.evaluations,
+                "stages": r.stages.iter().map(|s| json!({
+                    "name": s.name, "k": s.device.k, "c": s.device.c, "b": s.device.b,
+                    "psi_peak": s.psi_peak, "max_violation": s.max_violation,
+                    "evaluations": s.evaluations, "status": s.status,
+                })).collect::<Vec<_>>(),
+            }),
+        )
+    } else {
+        for s in &r.stages {
+            write_line(out, &format!("{:15} psi_peak {:.6} rad  violation {:.2e}  {:4} evaluations  {}",
+                s.name, s.psi_peak, s.max_violation, s.evaluations, s.status))?;
+        }
+        write_line(out, &format!("optimum ({}): k = {:.4e}, c = {:.4e}{}", layout, r.device.k, r.device.c,
+            if layout.has_inerter() { format!(", b = {:.4e}", r.device.b) } else { String::new() }))?;
+        write_line(out, &format!("psi_peak {:.6} rad, t_settle {}, second peak {:.6} rad{}; {}",
+            r.metrics.psi_peak,
+            r.metrics.t_settle.map_or("not settled".into(), |t| format!("{t:.5} s")),
+            r.metrics.second_peak,
+            bound.map_or(String::new(), |b| format!(" (bound {b:.6})")),
+            if r.feasible { "feasible" } else { "INFEASIBLE: no point met the constraints" }))
+    }
+}
+
+/// Parses `A:B` into an increasing pair of positive speeds.
+pub fn speed_range(text: &str) -> Result<(f64, f64), CliError> {
+    let bad = || CliError(format!("--speed-range '{text}' is not A:B with 0 < A < B (m/s)"));
+    let (a, b) = text.split_once(':').ok_or_else(bad)?;
+    let (a, b): (f64, f64) = (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
+    if a > 0.0 && a < b && b.is_finite() { Ok((a, b)) } else { Err(bad()) }
+}
+
+/// `shimmy stability`.
+pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    let layout = layout(a.layout);
+    let gear = gear_params(&a.params, layout)?;
+    let range = speed_range(&a.speed_range)?;
+    let scan = study::stability_scan(&gear, layout, range).map_err(CliError::from)?;
+    let modes = nominal_modes(&scan.eigenvalues);
+    if a.json {
+        print_json(
+            out,
+            &json!({
+                "layout": layout.name(),
+                "speed": gear.V,
+                "eigenvalues": scan.eigenvalues,
+                "modes": modes.iter().map(|(f, z, re)| json!({"frequency_hz": f, "damping_ratio": z, "real_part": re})).collect::<Vec<_>>(),
+                "critical_speed": scan.critical_speed,
+                "status": scan.status,
+                "scan": { "speed": scan.speed, "max_real_part": scan.max_real_part, "min_damping_ratio": scan.min_damping_ratio },
+            }),
+        )
+    } else {
+        write_line(out, &format!("modes at V = {} m/s ({layout}):", gear.V))?;
+        for (f, z, re) in &modes {
+            write_line(out, &format!("  {f:9.3} Hz   damping ratio {z:8.4}   Re {re:10.3} 1/s"))?;
+        }
+        write_line(out, &format!("speed range {}..{} m/s: {}", range.0, range.1, scan.status))
+    }
+}
+
+/// (frequency [Hz], damping ratio, real part) of each mode (one per conjugate pair).
+fn nominal_modes(eigenvalues: &[[f64; 2]]) -> Vec<(f64, f64, f64)> {
+    eigenvalues
+        .iter()
+        .filter(|z| z[1] >= 0.0)
+        .map(|z| {
+            let wn = (z[0] * z[0] + z[1] * z[1]).sqrt();
+            let zeta = if wn > 0.0 { -z[0] / wn } else { 1.0 };
+            (z[1] / (2.0 * std::f64::consts::PI), zeta, z[0])
+        })
+        .collect()
+}
+
+/// `shimmy calibrate`.
+pub fn calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    let start = gear_params(&a.params, Layout::Default)?;
+    let exp = experiment(&a.params)?;
+    let settings = CalibrationSettings::default();
+    let c = calibration::calibrate(&start, &exp, &settings).map_err(CliError::from)?;
+    let fits_json = |fits: &[calibration::Fit]| {
+        fits.iter()
+            .map(|f| json!({"target": f.label, "paper": f.paper, "ours": f.ours, "misfit_half_units": f.misfit}))
+            .collect::<Vec<_>>()
+    };
+    let unknowns: serde_json::Map<String, serde_json::Value> = settings
+        .unknowns
+        .iter()
+        .map(|u| (u.name.to_string(), json!(c.params.get(u.name))))
+        .collect();
+    let report = json!({
+        "params": unknowns,
+        "provenance": "shimmy calibrate: bounded Levenberg-Marquardt (Clarabel QP steps) on the paper's reported numbers, misfits in half-units of each number's last printed digit",
+        "status": c.status,
+        "evaluations": c.evaluations,
+        "total_squared_misfit_start": calibration::total_squared_misfit(&c.start_fits),
+        "total_squared_misfit": calibration::total_squared_misfit(&c.fits),
+        "fits": fits_json(&c.fits),
+        "singular_values": c.singular_values,
+    });
+    if let Some(path) = &a.write {
+        let text = serde_json::to_string_pretty(&report).map_err(CliError::from)?;
+        std::fs::write(path, text + "\n").map_err(|e| CliError(format!("cannot write {}: {e}", path.display())))?;
+    }
+    if a.json {
+        return print_json(out, &report);
+    }
+    write_line(out, &format!("{} ({} evaluations)", c.status, c.evaluations))?;
+    write_line(out, &format!("{:22} {:>10} {:>10} {:>8} {:>10} {:>8}", "target", "paper", "start", "misfit", "fitted", "misfit"))?;
+    for (s, f) in c.start_fits.iter().zip(&c.fits) {
+        write_line(out, &format!("{:22} {:>10.5} {:>10.5} {:>+8.2} {:>10.5} {:>+8.2}",
+            f.label, f.paper, s.ours.unwrap_or(f64::NAN), s.misfit.unwrap_or(f64::NAN),
+            f.ours.unwrap_or(f64::NAN), f.misfit.unwrap_or(f64::NAN)))?;
+    }
+    write_line(out, &format!("total squared misfit: start {:.4}, fitted {:.4}",
+        calibration::total_squared_misfit(&c.start_fits), calibration::total_squared_misfit(&c.fits)))?;
+    for u in &settings.unknowns {
+        write_line(out, &format!("  {:10} {:.6e}", u.name, c.params.get(u.name).unwrap_or(f64::NAN)))?;
+    }
+    Ok(())
+}
