@@ -1,0 +1,588 @@
+//! Terminal (and Markdown) tables comparing our numbers with the paper's.
+//!
+//! [`CaseTable`] is the paper's Tables 2 and 3 with our values beside the paper's: for each case
+//! ψ_peak (rad), t_settle (s), the improvement (%) and the device values. The differences are
+//! Δψ = (ours − paper) / paper · 100 % (relative, the paper prints ψ_peak to two or three digits)
+//! and Δt = (ours − paper) · 1000 ms (absolute, the settling-time constraint is absolute).
+//! [`ComparisonTable`] is the same idea for single reported numbers (max Λ, geometry effects).
+//!
+//! A missing value (the paper does not report it, or it does not apply) is printed `–`, and so
+//! is any difference that needs it. Paper values are printed in their shortest form, so as the
+//! paper printed them (give them as the paper's literals, e.g. `0.0125`).
+
+use std::fmt;
+
+/// Our value and the paper's for one quantity; either may be missing.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Pair {
+    /// Our value.
+    pub ours: Option<f64>,
+    /// The paper's value, as printed.
+    pub paper: Option<f64>,
+}
+
+impl Pair {
+    /// Both values present.
+    pub fn new(ours: f64, paper: f64) -> Self {
+        Pair {
+            ours: Some(ours),
+            paper: Some(paper),
+        }
+    }
+
+    /// Only our value (the paper does not report it).
+    pub fn ours(ours: f64) -> Self {
+        Pair {
+            ours: Some(ours),
+            paper: None,
+        }
+    }
+
+    /// Only the paper's value (we did not compute it).
+    pub fn paper(paper: f64) -> Self {
+        Pair {
+            ours: None,
+            paper: Some(paper),
+        }
+    }
+
+    /// ours − paper, if both are present.
+    pub fn difference(&self) -> Option<f64> {
+        Some(self.ours? - self.paper?)
+    }
+
+    /// (ours − paper) / |paper| · 100, if both are present and the paper's value is not zero.
+    pub fn relative_difference_percent(&self) -> Option<f64> {
+        let (ours, paper) = (self.ours?, self.paper?);
+        (paper != 0.0).then(|| (ours - paper) / paper.abs() * 100.0)
+    }
+}
+
+/// A device's values: spring k (N m/rad), damper c (N m s/rad), inerter b (kg m²); `None` for an
+/// element the layout does not have.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Device {
+    /// Spring stiffness k, N m/rad.
+    pub k: Option<f64>,
+    /// Damping c, N m s/rad.
+    pub c: Option<f64>,
+    /// Inertance b, kg m².
+    pub b: Option<f64>,
+}
+
+impl Device {
+    /// A spring ∥ damper device (the default damper, S1).
+    pub fn spring_damper(k: f64, c: f64) -> Self {
+        Device {
+            k: Some(k),
+            c: Some(c),
+            b: None,
+        }
+    }
+
+    /// A spring ∥ damper ∥ inerter device (S2).
+    pub fn with_inerter(k: f64, c: f64, b: f64) -> Self {
+        Device {
+            k: Some(k),
+            c: Some(c),
+            b: Some(b),
+        }
+    }
+
+    /// Compact form, e.g. `k=1.85e5 c=7.40e3` (absent elements left out; `–` if none).
+    pub fn compact(&self) -> String {
+        let parts: Vec<String> = [("k", self.k), ("c", self.c), ("b", self.b)]
+            .into_iter()
+            .filter_map(|(n, v)| v.map(|v| format!("{n}={}", device_value(v))))
+            .collect();
+        if parts.is_empty() {
+            MISSING.to_string()
+        } else {
+            parts.join(" ")
+        }
+    }
+}
+
+/// One case (a row of Table 2 or 3): ours beside the paper's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CaseRow {
+    /// The case, e.g. `default`, `S1`, `S2†`.
+    pub case: String,
+    /// Peak torsional yaw ψ_peak, rad.
+    pub psi_peak: Pair,
+    /// Settling time t_settle, s.
+    pub t_settle: Pair,
+    /// Improvement of ψ_peak over the default damper, %.
+    pub improvement: Pair,
+    /// Our device values.
+    pub device: Device,
+    /// The paper's device values, if it reports them.
+    pub paper_device: Option<Device>,
+}
+
+impl CaseRow {
+    /// A row with only the case name; fill the fields you have.
+    pub fn new(case: impl Into<String>) -> Self {
+        CaseRow {
+            case: case.into(),
+            psi_peak: Pair::default(),
+            t_settle: Pair::default(),
+            improvement: Pair::default(),
+            device: Device::default(),
+            paper_device: None,
+        }
+    }
+}
+
+/// A table of cases like the paper's Tables 2 and 3.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CaseTable {
+    /// A title line above the table, if any.
+    pub title: Option<String>,
+    /// The rows, in order.
+    pub rows: Vec<CaseRow>,
+}
+
+impl CaseTable {
+    /// A table with a title and no rows.
+    pub fn new(title: impl Into<String>) -> Self {
+        CaseTable {
+            title: Some(title.into()),
+            rows: Vec::new(),
+        }
+    }
+
+    /// Adds a row (for chaining).
+    pub fn row(mut self, row: CaseRow) -> Self {
+        self.rows.push(row);
+        self
+    }
+
+    /// The table as aligned plain text for a terminal.
+    pub fn render(&self) -> String {
+        self.layout().render_text()
+    }
+
+    /// The table as a Markdown table (for a README or a report).
+    pub fn render_markdown(&self) -> String {
+        self.layout().render_markdown()
+    }
+
+    fn layout(&self) -> TextTable {
+        let show_paper_device = self.rows.iter().any(|r| r.paper_device.is_some());
+        let mut columns = vec![
+            Column::left("", "case"),
+            Column::right("ψ_peak (rad)", "ours"),
+            Column::right("ψ_peak (rad)", "paper"),
+            Column::right("ψ_peak (rad)", "Δ (%)"),
+            Column::right("t_settle (s)", "ours"),
+            Column::right("t_settle (s)", "paper"),
+            Column::right("t_settle (s)", "Δ (ms)"),
+            Column::right("improvement (%)", "ours"),
+            Column::right("improvement (%)", "paper"),
+            Column::right("device, ours", "k (N m/rad)"),
+            Column::right("device, ours", "c (N m s/rad)"),
+            Column::right("device, ours", "b (kg m²)"),
+        ];
+        if show_paper_device {
+            columns.push(Column::left("", "device, paper"));
+        }
+        let rows = self
+            .rows
+            .iter()
+            .map(|r| {
+                let mut cells = vec![
+                    r.case.clone(),
+                    opt(r.psi_peak.ours, |v| format!("{v:.5}")),
+                    opt(r.psi_peak.paper, |v| shortest_with(v, 3)),
+                    opt(r.psi_peak.relative_difference_percent(), |d| signed(d, 2)),
+                    opt(r.t_settle.ours, |v| format!("{v:.4}")),
+                    opt(r.t_settle.paper, |v| shortest_with(v, 3)),
+                    opt(r.t_settle.difference(), |d| signed(d * 1000.0, 1)),
+                    opt(r.improvement.ours, |v| minus(&format!("{v:.2}"))),
+                    opt(r.improvement.paper, |v| shortest_with(v, 1)),
+                    opt(r.device.k, device_value),
+                    opt(r.device.c, device_value),
+                    opt(r.device.b, device_value),
+                ];
+                if show_paper_device {
+                    cells.push(r.paper_device.map_or(MISSING.into(), |d| d.compact()));
+                }
+                cells
+            })
+            .collect();
+        TextTable {
+            title: self.title.clone(),
+            columns,
+            rows,
+            notes: vec![format!(
+                "Δ: ours − paper, ψ_peak relative to the paper's, t_settle absolute; \
+                 {MISSING}: not reported or not applicable."
+            )],
+        }
+    }
+}
+
+impl fmt::Display for CaseTable {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.render())
+    }
+}
+
+/// One reported number beside ours, e.g. max Λ = 17.53 %.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Comparison {
+    /// What is compared, e.g. `max Λ (default damper)`.
+    pub quantity: String,
+    /// Its unit, e.g. `%`, `rad` (empty if none).
+    pub unit: String,
+    /// Our value and the paper's.
+    pub values: Pair,
+    /// Significant digits of our value and of the difference (default 4).
+    pub significant_digits: usize,
+}
+
+impl Comparison {
+    /// A comparison with 4 significant digits.
+    pub fn new(quantity: impl Into<String>, unit: impl Into<String>, values: Pair) -> Self {
+        Comparison {
+            quantity: quantity.into(),
+            unit: unit.into(),
+            values,
+            significant_digits: 4,
+        }
+    }
+
+    /// Sets the significant digits of our value (at least 1).
+    pub fn significant_digits(mut self, digits: usize) -> Self {
+        self.significant_digits = digits.max(1);
+        self
+    }
+}
+
+/// A two-column comparison (ours, paper) of single reported numbers, with their differences.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ComparisonTable {
+    /// A title line above the table, if any.
+    pub title: Option<String>,
+    /// The rows, in order.
+    pub rows: Vec<Comparison>,
+}
+
+impl ComparisonTable {
+    /// A table with a title and no rows.
+    pub fn new(title: impl Into<String>) -> Self {
+        ComparisonTable {
+            title: Some(title.into()),
+            rows: Vec::new(),
+        }
+    }
+
+    /// Adds a row (for chaining).
+    pub fn row(mut self, row: Comparison) -> Self {
+        self.rows.push(row);
+        self
+    }
+
+    /// The table as aligned plain text for a terminal.
+    pub fn render(&self) -> String {
+        self.layout().render_text()
+    }
+
+    /// The table as a Markdown table.
+    pub fn render_markdown(&self) -> String {
+        self.layout().render_markdown()
+    }
+
+    fn layout(&self) -> TextTable {
+        let columns = vec![
+            Column::left("", "quantity"),
+            Column::left("", "unit"),
+            Column::right("", "ours"),
+            Column::right("", "paper"),
+            Column::right("", "Δ"),
+            Column::right("", "Δ (%)"),
+        ];
+        let rows = self
+            .rows
+            .iter()
+            .map(|r| {
+                let v = &r.values;
+                let digits = r.significant_digits;
+                let decimals = v.ours.map_or(2, |o| decimals_for(o, digits));
+                vec![
+                    r.quantity.clone(),
+                    r.unit.clone(),
+                    opt(v.ours, |o| significant(o, digits)),
+                    opt(v.paper, shortest),
+                    opt(v.difference(), |d| signed(d, decimals)),
+                    opt(v.relative_difference_percent(), |d| signed(d, 2)),
+                ]
+            })
+            .collect();
+        TextTable {
+            title: self.title.clone(),
+            columns,
+            rows,
+            notes: vec![format!(
+                "Δ: ours − paper; Δ (%) relative to the paper's; {MISSING}: not reported."
+            )],
+        }
+    }
+}
+
+impl fmt::Display for ComparisonTable {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.render())
+    }
+}
+
+/// Printed for a missing value.
+const MISSING: &str = "–";
+
+fn opt(v: Option<f64>, f: impl FnOnce(f64) -> String) -> String {
+    v.map_or(MISSING.to_string(), f)
+}
+
+/// Typographic minus for negative numbers.
+fn minus(s: &str) -> String {
+    s.replacen('-', "−", 1)
+}
+
+/// The shortest form that reads back to `v` (how the paper's literals were given).
+fn shortest(v: f64) -> String {
+    minus(&format!("{v}"))
+}
+
+/// [`shortest`], padded with zeros to at least `decimals` decimals (the paper prints 0.110 s and
+/// 28.0 %).
+fn shortest_with(v: f64, decimals: usize) -> String {
+    let text = shortest(v);
+    if text.contains(['e', 'i', 'N']) {
+        return text;
+    }
+    let have = text.split_once('.').map_or(0, |(_, d)| d.len());
+    match (have, text.contains('.')) {
+        (h, true) if h < decimals => format!("{text}{}", "0".repeat(decimals - h)),
+        (_, false) if decimals > 0 => format!("{text}.{}", "0".repeat(decimals)),
+        _ => text,
+    }
+}
+
+/// A difference with an explicit sign and fixed decimals (`+0.6`, `−2.13`, `0.00` for zero).
+fn signed(v: f64, decimals: usize) -> String {
+    let text = format!("{v:.decimals$}");
+    if text
+        .trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        return text.trim_start_matches('-').to_string();
+    }
+    if v > 0.0 {
+        format!("+{text}")
+    } else {
+        minus(&text)
+    }
+}
+
+/// Decimals that give `digits` significant digits for `v` (0 for large values).
+fn decimals_for(v: f64, digits: usize) -> usize {
+    if v == 0.0 {
+        return digits.saturating_sub(1);
+    }
+    let exponent = v.abs().log10().floor() as i64;
+    (digits as i64 - 1 - exponent).max(0) as usize
+}
+
+/// `v` to `digits` significant digits, plain decimals.
+fn significant(v: f64, digits: usize) -> String {
+    let decimals = decimals_for(v, digits);
+    minus(&format!("{v:.decimals$}"))
+}
+
+/// A device value: three significant digits in e-notation from 10³ up (`1.85e5`, `7.40e3`, as
+/// the paper prints them), else up to two decimals (`318.71`).
+fn device_value(v: f64) -> String {
+    let magnitude = v.abs();
+    let text = if magnitude >= 1e3 || (magnitude < 1e-2 && v != 0.0) {
+        let exponent = magnitude.log10().floor() as i32;
+        let mut mantissa = v / 10f64.powi(exponent);
+        let mut exponent = exponent;
+        // Rounding 9.996 to two decimals gives 10.00: renormalise.
+        if (mantissa.abs() * 100.0).round() >= 1000.0 {
+            mantissa /= 10.0;
+            exponent += 1;
+        }
+        format!("{mantissa:.2}e{exponent}")
+    } else {
+        let fixed = format!("{v:.2}");
+        fixed
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string()
+    };
+    minus(&text)
+}
+
+/// A column: the group it belongs to (a header spanning adjacent columns of the same group;
+/// empty for none), its own header and its alignment.
+struct Column {
+    group: &'static str,
+    header: &'static str,
+    right: bool,
+}
+
+impl Column {
+    fn left(group: &'static str, header: &'static str) -> Self {
+        Column {
+            group,
+            header,
+            right: false,
+        }
+    }
+
+    fn right(group: &'static str, header: &'static str) -> Self {
+        Column {
+            group,
+            header,
+            right: true,
+        }
+    }
+}
+
+/// Text cells laid out in aligned columns.
+struct TextTable {
+    title: Option<String>,
+    columns: Vec<Column>,
+    rows: Vec<Vec<String>>,
+    notes: Vec<String>,
+}
+
+const GAP: &str = "  ";
+
+fn width(s: &str) -> usize {
+    s.chars().count()
+}
+
+fn pad(s: &str, w: usize, right: bool) -> String {
+    let fill = " ".repeat(w.saturating_sub(width(s)));
+    if right {
+        format!("{fill}{s}")
+    } else {
+        format!("{s}{fill}")
+    }
+}
+
+impl TextTable {
+    /// Runs of adjacent columns sharing a group: (group, first column, one past the last).
+    fn groups(&self) -> Vec<(&'static str, usize, usize)> {
+        let mut spans: Vec<(&'static str, usize, usize)> = Vec::new();
+        for (i, c) in self.columns.iter().enumerate() {
+            match spans.last_mut() {
+                Some((g, _, end)) if *g == c.group && !c.group.is_empty() => *end = i + 1,
+                _ => spans.push((c.group, i, i + 1)),
+            }
+        }
+        spans
+    }
+
+    fn render_text(&self) -> String {
+        let mut widths: Vec<usize> = self.columns.iter().map(|c| width(c.header)).collect();
+        for row in &self.rows {
+            for (w, cell) in widths.iter_mut().zip(row) {
+                *w = (*w).max(width(cell));
+            }
+        }
+        // A group header wider than its columns widens the last of them.
+        let groups = self.groups();
+        for &(group, start, end) in &groups {
+            let span: usize =
+                widths[start..end].iter().sum::<usize>() + GAP.len() * (end - start - 1);
+            if width(group) > span {
+                widths[end - 1] += width(group) - span;
+            }
+        }
+        let mut out = String::new();
+        if let Some(title) = &self.title {
+            out.push_str(title);
+            out.push('\n');
+        }
+        if groups.iter().any(|(g, _, _)| !g.is_empty()) {
+            let line: Vec<String> = groups
+                .iter()
+                .map(|&(group, start, end)| {
+                    let span =
+                        widths[start..end].iter().sum::<usize>() + GAP.len() * (end - start - 1);
+                    let left = (span - width(group)) / 2;
+                    pad(&format!("{}{group}", " ".repeat(left)), span, false)
+                })
+                .collect();
+            out.push_str(line.join(GAP).trim_end());
+            out.push('\n');
+        }
+        let header: Vec<String> = self
+            .columns
+            .iter()
+            .zip(&widths)
+            .map(|(c, &w)| pad(c.header, w, c.right))
+            .collect();
+        out.push_str(header.join(GAP).trim_end());
+        out.push('\n');
+        let total = widths.iter().sum::<usize>() + GAP.len() * (widths.len() - 1);
+        let rule = "─".repeat(total);
+        out.push_str(&rule);
+        out.push('\n');
+        for row in &self.rows {
+            let cells: Vec<String> = self
+                .columns
+                .iter()
+                .zip(&widths)
+                .zip(row)
+                .map(|((c, &w), cell)| pad(cell, w, c.right))
+                .collect();
+            out.push_str(cells.join(GAP).trim_end());
+            out.push('\n');
+        }
+        out.push_str(&rule);
+        out.push('\n');
+        for note in &self.notes {
+            out.push_str(note);
+            out.push('\n');
+        }
+        out
+    }
+
+    fn render_markdown(&self) -> String {
+        let mut out = String::new();
+        if let Some(title) = &self.title {
+            out.push_str(&format!("**{title}**\n\n"));
+        }
+        let headers: Vec<String> = self
+            .columns
+            .iter()
+            .map(|c| {
+                if c.group.is_empty() {
+                    c.header.to_string()
+                } else {
+                    format!("{} {}", c.group, c.header)
+                }
+            })
+            .collect();
+        out.push_str(&format!("| {} |\n", headers.join(" | ")));
+        let rules: Vec<&str> = self
+            .columns
+            .iter()
+            .map(|c| if c.right { "---:" } else { "---" })
+            .collect();
+        out.push_str(&format!("|{}|\n", rules.join("|")));
+        for row in &self.rows {
+            let cells: Vec<String> = row.iter().map(|c| c.replace('|', "\\|")).collect();
+            out.push_str(&format!("| {} |\n", cells.join(" | ")));
+        }
+        for note in &self.notes {
+            out.push_str(&format!("\n{note}\n"));
+        }
+        out
+    }
+}
