@@ -4,8 +4,8 @@
 
 use crate::calibration::{self, CalibrationSettings};
 use crate::cli::{
-    CalibrateArgs, Command, LayoutArg, MethodArg, OptimiseArgs, ParamArgs,
-    SimulateArgs, StabilityArgs,
+    CalibrateArgs, Command, LayoutArg, MethodArg, OptimiseArgs, ParamArgs, SimulateArgs,
+    StabilityArgs,
 };
 use crate::device_opt::{self, Device, DeviceOptSettings};
 use crate::experiment::{BandReference, Experiment};
@@ -24,7 +24,8 @@ use std::io::Write;
 pub struct CliError(pub String);
 
 impl CliError {
-    fn from<E: std::fmt::Display>(e: E) -> Self {
+    /// The error with `e`'s message.
+    pub fn msg<E: std::fmt::Display>(e: E) -> Self {
         CliError(e.to_string())
     }
 }
@@ -64,10 +65,10 @@ pub fn gear_params(args: &ParamArgs, layout: Layout) -> Result<GearParams, CliEr
     let mut p = layout_device(layout).fitted_to(&GearParams::default());
     let known = GearParams::NAMES;
     let mut values = match &args.params {
-        Some(path) => params_io::load_file(path, &known).map_err(CliError::from)?,
+        Some(path) => params_io::load_file(path, &known).map_err(CliError::msg)?,
         None => Vec::new(),
     };
-    let sets = params_io::parse_sets(&args.set, &known).map_err(CliError::from)?;
+    let sets = params_io::parse_sets(&args.set, &known).map_err(CliError::msg)?;
     params_io::apply_overrides(&mut values, &sets);
     for (name, value) in values {
         // Every name was checked against `known` by params_io.
@@ -75,7 +76,7 @@ pub fn gear_params(args: &ParamArgs, layout: Layout) -> Result<GearParams, CliEr
             return Err(CliError(format!("unknown parameter '{name}'")));
         }
     }
-    p.validate(layout).map_err(CliError::from)?;
+    p.validate(layout).map_err(CliError::msg)?;
     Ok(p)
 }
 
@@ -109,12 +110,12 @@ fn method(arg: MethodArg) -> Method {
 }
 
 fn print_json(out: &mut dyn Write, value: &serde_json::Value) -> Result<(), CliError> {
-    let text = serde_json::to_string_pretty(value).map_err(CliError::from)?;
-    writeln!(out, "{text}").map_err(CliError::from)
+    let text = serde_json::to_string_pretty(value).map_err(CliError::msg)?;
+    writeln!(out, "{text}").map_err(CliError::msg)
 }
 
 fn write_line(out: &mut dyn Write, line: &str) -> Result<(), CliError> {
-    writeln!(out, "{line}").map_err(CliError::from)
+    writeln!(out, "{line}").map_err(CliError::msg)
 }
 
 /// `shimmy simulate`.
@@ -125,10 +126,13 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
         method: method(a.method),
         ..experiment(&a.params)?
     };
-    let m = exp.evaluate(&p, layout).map_err(CliError::from)?;
-    let scan = study::stability_scan(&p, layout, (p.V * 0.999, p.V * 1.001)).map_err(CliError::from)?;
+    let m = exp.evaluate(&p, layout).map_err(CliError::msg)?;
+    let scan =
+        study::stability_scan(&p, layout, (p.V * 0.999, p.V * 1.001)).map_err(CliError::msg)?;
     if let Some(path) = &a.csv {
-        let h = exp.time_history(&p, layout, study::HISTORY_SAMPLES).map_err(CliError::from)?;
+        let h = exp
+            .time_history(&p, layout, study::HISTORY_SAMPLES)
+            .map_err(CliError::msg)?;
         crate::reproduce::write_csv(&h, path)?;
     }
     if a.json {
@@ -148,15 +152,46 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
             }),
         )
     } else {
-        write_line(out, &format!("layout {layout}: k = {:.4e}, c = {:.4e}{}", p.k, p.c,
-            if layout.has_inerter() { format!(", b = {:.4e}", p.b) } else { String::new() }))?;
-        write_line(out, &format!("psi_peak    {:.6} rad at {:.4} s", m.psi_peak, m.t_psi_peak))?;
-        write_line(out, &format!("t_settle    {} (band ±{:.5} rad)",
-            m.t_settle.map_or("not settled in the window".into(), |t| format!("{t:.5} s")), m.band))?;
+        write_line(
+            out,
+            &format!(
+                "layout {layout}: k = {:.4e}, c = {:.4e}{}",
+                p.k,
+                p.c,
+                if layout.has_inerter() {
+                    format!(", b = {:.4e}", p.b)
+                } else {
+                    String::new()
+                }
+            ),
+        )?;
+        write_line(
+            out,
+            &format!("psi_peak    {:.6} rad at {:.4} s", m.psi_peak, m.t_psi_peak),
+        )?;
+        write_line(
+            out,
+            &format!(
+                "t_settle    {} (band ±{:.5} rad)",
+                m.t_settle
+                    .map_or("not settled in the window".into(), |t| format!("{t:.5} s")),
+                m.band
+            ),
+        )?;
         write_line(out, &format!("second peak {:.6} rad", m.second_peak))?;
         write_line(out, &format!("lambda_max  {:.3} %", 100.0 * m.lambda_max))?;
-        let max_re = scan.eigenvalues.iter().map(|z| z[0]).fold(f64::NEG_INFINITY, f64::max);
-        write_line(out, &format!("max Re(eigenvalue) {max_re:.3} 1/s ({})", if max_re < 0.0 { "stable" } else { "UNSTABLE" }))
+        let max_re = scan
+            .eigenvalues
+            .iter()
+            .map(|z| z[0])
+            .fold(f64::NEG_INFINITY, f64::max);
+        write_line(
+            out,
+            &format!(
+                "max Re(eigenvalue) {max_re:.3} 1/s ({})",
+                if max_re < 0.0 { "stable" } else { "UNSTABLE" }
+            ),
+        )
     }
 }
 
@@ -164,23 +199,36 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
 pub fn optimise(a: &OptimiseArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let layout = layout(a.layout);
     if layout == Layout::Default {
-        return Err(CliError("layout 'default' has fixed device values; optimise 's1' or 's2'".into()));
+        return Err(CliError(
+            "layout 'default' has fixed device values; optimise 's1' or 's2'".into(),
+        ));
     }
     let gear = gear_params(&a.params, layout)?;
     let exp = experiment(&a.params)?;
     if !(a.t_settle_max.is_finite() && a.t_settle_max > 0.0) {
-        return Err(CliError(format!("--t-settle-max must be a positive time in s, got {}", a.t_settle_max)));
+        return Err(CliError(format!(
+            "--t-settle-max must be a positive time in s, got {}",
+            a.t_settle_max
+        )));
     }
     let bound = match a.second_peak.as_deref() {
         None => None,
         Some("paper") => {
-            let case = if layout == Layout::S1 { Case::S1Dagger } else { Case::S2Dagger };
+            let case = if layout == Layout::S1 {
+                Case::S1Dagger
+            } else {
+                Case::S2Dagger
+            };
             let p = study::paper_device(case).fitted_to(&gear);
-            Some(exp.psi(&p, layout).map_err(CliError::from)?.second_peak)
+            Some(exp.psi(&p, layout).map_err(CliError::msg)?.second_peak)
         }
         Some(v) => match v.parse::<f64>() {
             Ok(x) if x.is_finite() && x > 0.0 => Some(x),
-            _ => return Err(CliError(format!("--second-peak '{v}' is not a positive amplitude in rad"))),
+            _ => {
+                return Err(CliError(format!(
+                    "--second-peak '{v}' is not a positive amplitude in rad"
+                )));
+            }
         },
     };
     let settings = DeviceOptSettings {
@@ -189,7 +237,8 @@ pub fn optimise(a: &OptimiseArgs, out: &mut dyn Write) -> Result<(), CliError> {
         ..Default::default()
     };
     let start = study::paper_device(Case::Default);
-    let r = device_opt::optimise_device(&gear, layout, start, &exp, &settings).map_err(CliError::from)?;
+    let r = device_opt::optimise_device(&gear, layout, start, &exp, &settings)
+        .map_err(CliError::msg)?;
     if a.json {
         print_json(
             out,
@@ -212,26 +261,65 @@ pub fn optimise(a: &OptimiseArgs, out: &mut dyn Write) -> Result<(), CliError> {
         )
     } else {
         for s in &r.stages {
-            write_line(out, &format!("{:15} psi_peak {:.6} rad  violation {:.2e}  {:4} evaluations  {}",
-                s.name, s.psi_peak, s.max_violation, s.evaluations, s.status))?;
+            write_line(
+                out,
+                &format!(
+                    "{:15} psi_peak {:.6} rad  violation {:.2e}  {:4} evaluations  {}",
+                    s.name, s.psi_peak, s.max_violation, s.evaluations, s.status
+                ),
+            )?;
         }
-        write_line(out, &format!("optimum ({}): k = {:.4e}, c = {:.4e}{}", layout, r.device.k, r.device.c,
-            if layout.has_inerter() { format!(", b = {:.4e}", r.device.b) } else { String::new() }))?;
-        write_line(out, &format!("psi_peak {:.6} rad, t_settle {}, second peak {:.6} rad{}; {}",
-            r.metrics.psi_peak,
-            r.metrics.t_settle.map_or("not settled".into(), |t| format!("{t:.5} s")),
-            r.metrics.second_peak,
-            bound.map_or(String::new(), |b| format!(" (bound {b:.6})")),
-            if r.feasible { "feasible" } else { "INFEASIBLE: no point met the constraints" }))
+        write_line(
+            out,
+            &format!(
+                "optimum ({}): k = {:.4e}, c = {:.4e}{}",
+                layout,
+                r.device.k,
+                r.device.c,
+                if layout.has_inerter() {
+                    format!(", b = {:.4e}", r.device.b)
+                } else {
+                    String::new()
+                }
+            ),
+        )?;
+        write_line(
+            out,
+            &format!(
+                "psi_peak {:.6} rad, t_settle {}, second peak {:.6} rad{}; {}",
+                r.metrics.psi_peak,
+                r.metrics
+                    .t_settle
+                    .map_or("not settled".into(), |t| format!("{t:.5} s")),
+                r.metrics.second_peak,
+                bound.map_or(String::new(), |b| format!(" (bound {b:.6})")),
+                if r.feasible {
+                    "feasible"
+                } else {
+                    "INFEASIBLE: no point met the constraints"
+                }
+            ),
+        )
     }
 }
 
 /// Parses `A:B` into an increasing pair of positive speeds.
 pub fn speed_range(text: &str) -> Result<(f64, f64), CliError> {
-    let bad = || CliError(format!("--speed-range '{text}' is not A:B with 0 < A < B (m/s)"));
+    let bad = || {
+        CliError(format!(
+            "--speed-range '{text}' is not A:B with 0 < A < B (m/s)"
+        ))
+    };
     let (a, b) = text.split_once(':').ok_or_else(bad)?;
-    let (a, b): (f64, f64) = (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
-    if a > 0.0 && a < b && b.is_finite() { Ok((a, b)) } else { Err(bad()) }
+    let (a, b): (f64, f64) = (
+        a.trim().parse().map_err(|_| bad())?,
+        b.trim().parse().map_err(|_| bad())?,
+    );
+    if a > 0.0 && a < b && b.is_finite() {
+        Ok((a, b))
+    } else {
+        Err(bad())
+    }
 }
 
 /// `shimmy stability`.
@@ -239,7 +327,7 @@ pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<(), CliError>
     let layout = layout(a.layout);
     let gear = gear_params(&a.params, layout)?;
     let range = speed_range(&a.speed_range)?;
-    let scan = study::stability_scan(&gear, layout, range).map_err(CliError::from)?;
+    let scan = study::stability_scan(&gear, layout, range).map_err(CliError::msg)?;
     let modes = nominal_modes(&scan.eigenvalues);
     if a.json {
         print_json(
@@ -257,9 +345,15 @@ pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<(), CliError>
     } else {
         write_line(out, &format!("modes at V = {} m/s ({layout}):", gear.V))?;
         for (f, z, re) in &modes {
-            write_line(out, &format!("  {f:9.3} Hz   damping ratio {z:8.4}   Re {re:10.3} 1/s"))?;
+            write_line(
+                out,
+                &format!("  {f:9.3} Hz   damping ratio {z:8.4}   Re {re:10.3} 1/s"),
+            )?;
         }
-        write_line(out, &format!("speed range {}..{} m/s: {}", range.0, range.1, scan.status))
+        write_line(
+            out,
+            &format!("speed range {}..{} m/s: {}", range.0, range.1, scan.status),
+        )
     }
 }
 
@@ -281,7 +375,7 @@ pub fn calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError>
     let start = gear_params(&a.params, Layout::Default)?;
     let exp = experiment(&a.params)?;
     let settings = CalibrationSettings::default();
-    let c = calibration::calibrate(&start, &exp, &settings).map_err(CliError::from)?;
+    let c = calibration::calibrate(&start, &exp, &settings).map_err(CliError::msg)?;
     let fits_json = |fits: &[calibration::Fit]| {
         fits.iter()
             .map(|f| json!({"target": f.label, "paper": f.paper, "ours": f.ours, "misfit_half_units": f.misfit}))
@@ -303,23 +397,55 @@ pub fn calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError>
         "singular_values": c.singular_values,
     });
     if let Some(path) = &a.write {
-        let text = serde_json::to_string_pretty(&report).map_err(CliError::from)?;
-        std::fs::write(path, text + "\n").map_err(|e| CliError(format!("cannot write {}: {e}", path.display())))?;
+        let text = serde_json::to_string_pretty(&report).map_err(CliError::msg)?;
+        std::fs::write(path, text + "\n")
+            .map_err(|e| CliError(format!("cannot write {}: {e}", path.display())))?;
     }
     if a.json {
         return print_json(out, &report);
     }
-    write_line(out, &format!("{} ({} evaluations)", c.status, c.evaluations))?;
-    write_line(out, &format!("{:22} {:>10} {:>10} {:>8} {:>10} {:>8}", "target", "paper", "start", "misfit", "fitted", "misfit"))?;
+    write_line(
+        out,
+        &format!("{} ({} evaluations)", c.status, c.evaluations),
+    )?;
+    write_line(
+        out,
+        &format!(
+            "{:22} {:>10} {:>10} {:>8} {:>10} {:>8}",
+            "target", "paper", "start", "misfit", "fitted", "misfit"
+        ),
+    )?;
     for (s, f) in c.start_fits.iter().zip(&c.fits) {
-        write_line(out, &format!("{:22} {:>10.5} {:>10.5} {:>+8.2} {:>10.5} {:>+8.2}",
-            f.label, f.paper, s.ours.unwrap_or(f64::NAN), s.misfit.unwrap_or(f64::NAN),
-            f.ours.unwrap_or(f64::NAN), f.misfit.unwrap_or(f64::NAN)))?;
+        write_line(
+            out,
+            &format!(
+                "{:22} {:>10.5} {:>10.5} {:>+8.2} {:>10.5} {:>+8.2}",
+                f.label,
+                f.paper,
+                s.ours.unwrap_or(f64::NAN),
+                s.misfit.unwrap_or(f64::NAN),
+                f.ours.unwrap_or(f64::NAN),
+                f.misfit.unwrap_or(f64::NAN)
+            ),
+        )?;
     }
-    write_line(out, &format!("total squared misfit: start {:.4}, fitted {:.4}",
-        calibration::total_squared_misfit(&c.start_fits), calibration::total_squared_misfit(&c.fits)))?;
+    write_line(
+        out,
+        &format!(
+            "total squared misfit: start {:.4}, fitted {:.4}",
+            calibration::total_squared_misfit(&c.start_fits),
+            calibration::total_squared_misfit(&c.fits)
+        ),
+    )?;
     for u in &settings.unknowns {
-        write_line(out, &format!("  {:10} {:.6e}", u.name, c.params.get(u.name).unwrap_or(f64::NAN)))?;
+        write_line(
+            out,
+            &format!(
+                "  {:10} {:.6e}",
+                u.name,
+                c.params.get(u.name).unwrap_or(f64::NAN)
+            ),
+        )?;
     }
     Ok(())
 }

@@ -5,6 +5,7 @@
 
 pub mod calibration;
 pub mod cli;
+pub mod commands;
 pub mod device_opt;
 pub mod experiment;
 pub mod fokker;
@@ -13,4 +14,5 @@ pub mod hand;
 pub mod paper;
 pub mod params_io;
 pub mod report;
+pub mod reproduce;
 pub mod study;

@@ -1,0 +1,322 @@
+//! `shimmy reproduce`: the whole study, printed as the paper's tables and written to a folder:
+//! `results.json`, CSV time histories and SVG figures equivalent to the paper's Figures 6–9,
+//! plus the geometry sweeps and a stability plot.
+
+use crate::cli::ReproduceArgs;
+use crate::commands::{self, CliError};
+use crate::experiment::TimeHistory;
+use crate::hand::{GearParams, Layout};
+use crate::paper::{self, Case};
+use crate::report::svg::{LegendPosition, Plot, Series};
+use crate::report::table::{CaseRow, CaseTable, Comparison, ComparisonTable, Device, Pair};
+use crate::report::{self};
+use crate::study::{self, CaseResult, StudyResults};
+use serde_json::json;
+use std::io::Write;
+use std::path::Path;
+use std::time::Instant;
+
+/// Runs `shimmy reproduce`.
+pub fn run(args: &ReproduceArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    let start = Instant::now();
+    let gear = commands::gear_params(&args.params, Layout::Default)?;
+    let exp = commands::experiment(&args.params)?;
+    let quiet = args.quiet;
+    let mut progress = |what: &str| {
+        if !quiet {
+            eprintln!("[{:6.2} s] {what}", start.elapsed().as_secs_f64());
+        }
+    };
+    let results = study::reproduce(&gear, &exp, &mut progress).map_err(CliError::msg)?;
+    progress("writing results");
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| CliError(format!("cannot create {}: {e}", args.out.display())))?;
+    write_json(&results, &gear, &args.out.join("results.json"))?;
+    for (name, _, h) in &results.histories {
+        write_csv_with_v1(h, &gear, &args.out.join(format!("history_{name}.csv")))?;
+    }
+    write_figures(&results, &gear, &args.out)?;
+    print_tables(&results, out)?;
+    writeln!(
+        out,
+        "\nwrote results.json, CSV time histories and SVG figures to {} in {:.2} s",
+        args.out.display(),
+        start.elapsed().as_secs_f64()
+    )
+    .map_err(CliError::msg)
+}
+
+fn case(r: &StudyResults, c: Case) -> &CaseResult {
+    // `reproduce` computes every case, in Case::ALL's order.
+    &r.cases[Case::ALL.iter().position(|x| *x == c).unwrap_or(0)]
+}
+
+fn row(c: &CaseResult) -> CaseRow {
+    let device = |k, cc, b: f64| {
+        if b > 0.0 {
+            Device::with_inerter(k, cc, b)
+        } else {
+            Device::spring_damper(k, cc)
+        }
+    };
+    CaseRow {
+        case: c.label.to_string(),
+        psi_peak: Pair::new(c.psi_peak, c.paper.psi_peak),
+        t_settle: Pair {
+            ours: c.t_settle,
+            paper: Some(c.paper.t_settle),
+        },
+        improvement: if c.key == "default" {
+            Pair::default()
+        } else {
+            Pair::new(c.improvement_percent, c.paper.improvement_percent)
+        },
+        device: device(c.k, c.c, c.b),
+        paper_device: Some(device(c.paper.k, c.paper.c, c.paper.b)),
+    }
+}
+
+fn print_tables(r: &StudyResults, out: &mut dyn Write) -> Result<(), CliError> {
+    let t2 = CaseTable::new("Table 2: optimisation under t_settle <= 0.110 s (ours | paper)")
+        .row(row(case(r, Case::Default)))
+        .row(row(case(r, Case::S1)))
+        .row(row(case(r, Case::S2)));
+    let t3 = CaseTable::new("Table 3: with the second peak also restricted (ours | paper)")
+        .row(row(case(r, Case::Default)))
+        .row(row(case(r, Case::S1Dagger)))
+        .row(row(case(r, Case::S2Dagger)));
+    let mut devices = CaseTable::new("The paper's devices evaluated on our gear (ours | paper)");
+    for c in &r.cases {
+        let mut row = row(c);
+        row.psi_peak.ours = Some(c.paper_device.psi_peak);
+        row.t_settle.ours = c.paper_device.t_settle;
+        row.improvement = Pair::default();
+        row.device = row.paper_device.unwrap_or_default();
+        devices = devices.row(row);
+    }
+    let default_peak = case(r, Case::Default).psi_peak;
+    let half_s = r.sweep_s.scale.iter().position(|s| (s - 0.5).abs() < 1e-12);
+    let mut other = ComparisonTable::new("Other reported numbers").row(Comparison::new(
+        "max Lambda (default)",
+        "%",
+        Pair::new(
+            100.0 * case(r, Case::Default).lambda_max,
+            100.0 * paper::LAMBDA_MAX.value,
+        ),
+    ));
+    if let Some(i) = half_s {
+        other = other.row(Comparison::new(
+            "psi_peak at t_s* = 0.5",
+            "rad",
+            Pair::new(r.sweep_s.psi_peak[i], 0.0145),
+        ));
+    }
+    other = other
+        .row(Comparison::new(
+            "psi_peak at t_e* = 0",
+            "rad",
+            Pair::new(r.psi_peak_e_removed, 0.0129),
+        ))
+        .row(Comparison::new(
+            "improvement, e removed (vs our default)",
+            "%",
+            Pair::new(
+                100.0 * (default_peak - r.psi_peak_e_removed) / default_peak,
+                14.0,
+            ),
+        ));
+    writeln!(out, "{t2}\n{t3}\n{devices}\n{other}").map_err(CliError::msg)?;
+    for c in &r.cases[1..] {
+        writeln!(
+            out,
+            "{:4} {} evaluations{}: {}",
+            c.label,
+            c.evaluations,
+            c.second_peak_bound.map_or(String::new(), |b| format!(
+                " (second peak <= {b:.5} rad: the paper's {} device on this gear)",
+                c.label
+            )),
+            c.stages
+                .iter()
+                .map(|s| format!("{} {:.6}", s.0, s.1))
+                .collect::<Vec<_>>()
+                .join(" -> ")
+        )
+        .map_err(CliError::msg)?;
+    }
+    writeln!(out, "stability (default device): {}", r.stability.status).map_err(CliError::msg)
+}
+
+fn write_json(r: &StudyResults, gear: &GearParams, path: &Path) -> Result<(), CliError> {
+    let mut root = serde_json::Map::new();
+    for c in &r.cases {
+        root.insert(
+            c.key.to_string(),
+            serde_json::to_value(c).map_err(CliError::msg)?,
+        );
+    }
+    root.insert(
+        "sweeps".into(),
+        json!({ "t_s": r.sweep_s, "t_e": r.sweep_e, "psi_peak_e_removed": r.psi_peak_e_removed }),
+    );
+    root.insert(
+        "stability".into(),
+        serde_json::to_value(&r.stability).map_err(CliError::msg)?,
+    );
+    root.insert("band".into(), json!(r.band));
+    root.insert(
+        "parameters".into(),
+        serde_json::Value::Object(
+            gear.values()
+                .iter()
+                .map(|(n, v)| (n.to_string(), json!(v)))
+                .collect(),
+        ),
+    );
+    let text =
+        serde_json::to_string_pretty(&serde_json::Value::Object(root)).map_err(CliError::msg)?;
+    std::fs::write(path, text + "\n")
+        .map_err(|e| CliError(format!("cannot write {}: {e}", path.display())))
+}
+
+/// The report's time history of every state.
+fn to_report(h: &TimeHistory) -> Result<report::TimeHistory, CliError> {
+    let mut out = report::TimeHistory::new(h.t.clone()).map_err(CliError::msg)?;
+    for (j, name) in h.names.iter().enumerate() {
+        out.push(*name, h.states.iter().map(|row| row[j]).collect())
+            .map_err(CliError::msg)?;
+    }
+    Ok(out)
+}
+
+/// Writes `h` (t and every state) as CSV.
+pub fn write_csv(h: &TimeHistory, path: &Path) -> Result<(), CliError> {
+    report::csv::write_file(&to_report(h)?, path).map_err(CliError::msg)
+}
+
+fn write_csv_with_v1(h: &TimeHistory, gear: &GearParams, path: &Path) -> Result<(), CliError> {
+    let mut rh = to_report(h)?;
+    if let Some(alpha) = h.column("alpha") {
+        rh.push("v1", alpha.iter().map(|a| gear.sigma * a).collect())
+            .map_err(CliError::msg)?;
+    }
+    report::csv::write_file(&rh, path).map_err(CliError::msg)
+}
+
+fn history<'a>(r: &'a StudyResults, name: &str) -> Option<&'a TimeHistory> {
+    r.histories
+        .iter()
+        .find(|(n, _, _)| n == name)
+        .map(|(_, _, h)| h)
+}
+
+fn psi_series(r: &StudyResults, name: &str, label: &str) -> Option<Series> {
+    let h = history(r, name)?;
+    Some(Series::line(label, h.t.clone(), h.column("psi")?))
+}
+
+fn write_figures(r: &StudyResults, gear: &GearParams, dir: &Path) -> Result<(), CliError> {
+    let fig = |plot: Plot, file: &str| plot.write_svg(&dir.join(file)).map_err(CliError::msg);
+    let band = r.band;
+    let psi_plot = |title: &str, names: &[(&str, String)]| {
+        let mut p = Plot::new()
+            .title(title)
+            .x_label("t [s]")
+            .y_label("ψ [rad]")
+            .legend(LegendPosition::TopRight)
+            .band(-band, band, format!("±{band} rad error band"));
+        for (name, label) in names {
+            if let Some(s) = psi_series(r, name, label) {
+                p.push_series(s);
+            }
+        }
+        p
+    };
+    let label = |c: Case| {
+        let cr = case(r, c);
+        format!("{} (ψ_peak {:.4} rad)", cr.label, cr.psi_peak)
+    };
+    fig(
+        psi_plot(
+            "Figure 6: ψ(t) with the wheel distance scaled (default damper)",
+            &[
+                ("ts_0.5", "t_s* = 0.5".into()),
+                ("default", "t_s* = 1".into()),
+                ("ts_1.5", "t_s* = 1.5".into()),
+            ],
+        ),
+        "fig6_wheel_distance.svg",
+    )?;
+    fig(
+        psi_plot(
+            "Figure 7: ψ(t), default and optimised devices (t_settle ≤ 0.110 s)",
+            &[
+                ("default", label(Case::Default)),
+                ("s1", label(Case::S1)),
+                ("s2", label(Case::S2)),
+            ],
+        ),
+        "fig7_optimised.svg",
+    )?;
+    fig(
+        psi_plot(
+            "Figure 8: ψ(t) with the second peak restricted",
+            &[
+                ("default", label(Case::Default)),
+                ("s1_dagger", label(Case::S1Dagger)),
+                ("s2_dagger", label(Case::S2Dagger)),
+            ],
+        ),
+        "fig8_second_peak.svg",
+    )?;
+    let mut v1 = Plot::new()
+        .title("Figure 9: tyre lateral deflection v₁ = σ α")
+        .x_label("t [s]")
+        .y_label("v₁ [m]")
+        .legend(LegendPosition::TopRight);
+    for (name, c) in [
+        ("default", Case::Default),
+        ("s1_dagger", Case::S1Dagger),
+        ("s2_dagger", Case::S2Dagger),
+    ] {
+        if let Some((h, alpha)) = history(r, name).and_then(|h| Some((h, h.column("alpha")?))) {
+            v1.push_series(Series::line(
+                case(r, c).label,
+                h.t.clone(),
+                alpha.iter().map(|a| gear.sigma * a).collect(),
+            ));
+        }
+    }
+    fig(v1, "fig9_tyre_v1.svg")?;
+    let geometry = Plot::new()
+        .title("Geometry benchmark: ψ_peak with s or e scaled (default damper)")
+        .x_label("scale factor t*")
+        .y_label("ψ_peak [rad]")
+        .legend(LegendPosition::TopLeft)
+        .series(Series::line_markers(
+            "wheel distance s (t_s*)",
+            r.sweep_s.scale.clone(),
+            r.sweep_s.psi_peak.clone(),
+        ))
+        .series(Series::line_markers(
+            "mechanical trail e (t_e*)",
+            r.sweep_e.scale.clone(),
+            r.sweep_e.psi_peak.clone(),
+        ));
+    fig(geometry, "geometry_sweeps.svg")?;
+    let mut stab = Plot::new()
+        .title("Stability: least-damped mode against speed (default damper)")
+        .x_label("V [m/s]")
+        .y_label("max Re λ [1/s]")
+        .legend(LegendPosition::BottomRight)
+        .series(Series::line(
+            "max Re λ",
+            r.stability.speed.clone(),
+            r.stability.max_real_part.clone(),
+        ))
+        .hline(0.0, Some("stability boundary"));
+    if let Some(v) = r.stability.critical_speed {
+        stab = stab.vline(v, Some("critical speed"));
+    }
+    fig(stab, "stability.svg")
+}
