@@ -1,4 +1,34 @@
 //! # model-spec
 //!
-//! The spec data model and the symbolic engine of shimmy.
+//! The spec data model and the symbolic engine of shimmy: a mechanical model declared as
+//! parameters, coordinates and elements (masses, springs, dampers, inerters, gyroscopic
+//! couplings, modal coordinates, generalised forces, straight-tangent tyres, and networks of
+//! springs, dampers and inerters) is turned into its energies T, V, D and forces Q, then by
+//! Lagrange's equations
+//!
+//! d/dt(∂T/∂q̇) − ∂T/∂q + ∂V/∂q + ∂D/∂q̇ = Q
+//!
+//! into equations of motion, and reduced to first-order form x′ = f(x, p) (for a linear model
+//! x′ = A(p) x with every entry of A a simplified expression of the parameters).
+//!
+//! The `model!` macro of `model-macros` runs this at compile time; a program can run it at run
+//! time too ([`reduce::derive`], then [`reduce::Reduced::state_matrix_at`] or
+//! [`reduce::Reduced::rhs_at`]).
+//!
+//! Modules, in pipeline order: [`expr`] (symbolic expressions), [`spec`] (the data model),
+//! [`network`] (series/parallel devices), [`lagrange`] (names, energies, equations),
+//! [`reduce`] (first-order form), [`error`] (typed errors with origins), [`runtime`] (types
+//! generated code uses).
 #![warn(missing_docs)]
+
+pub mod error;
+pub mod expr;
+pub mod lagrange;
+pub mod network;
+pub mod reduce;
+pub mod runtime;
+pub mod spec;
+
+pub use error::SpecError;
+pub use reduce::{Reduced, derive};
+pub use spec::Spec;
