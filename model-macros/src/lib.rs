@@ -1,3 +1,36 @@
 //! # model-macros
 //!
-//! The `model!` proc-macro.
+//! The `model!` proc-macro: a declarative spec of a mechanical model (parameters, coordinates,
+//! masses, springs, dampers, inerters, gyroscopic couplings, modal coordinates, forces,
+//! straight-tangent tyres, series/parallel device networks) expands at compile time into the
+//! Lagrange-derived equations of motion as compiled Rust. The spec language is documented in
+//! the workspace README ("The spec language").
+//!
+//! Layout (after thiserror's): [`ast`](crate) parses the input into a `model_spec::Spec`
+//! with spans, `valid` derives and checks it (typed errors become `syn::Error`s at the
+//! offending token), `expand` emits the items with `quote!`. Nothing here is specific to one
+//! model.
+//!
+//! The generated code uses fully qualified paths into `::nalgebra`, `::solver` and
+//! `::model_spec::runtime`: the crate invoking `model!` must depend on `nalgebra`, `solver`
+//! and `model-spec`.
+
+mod ast;
+mod expand;
+mod valid;
+
+use proc_macro::TokenStream;
+
+/// Expands a model spec into a parameter struct, a model struct with its first-order
+/// equations of motion, and implementations of the solver's traits. See the README.
+#[proc_macro]
+pub fn model(input: TokenStream) -> TokenStream {
+    let input = proc_macro2::TokenStream::from(input);
+    let out = ast::parse(input)
+        .and_then(|m| valid::check(&m).map(|r| (m, r)))
+        .map(|(m, r)| expand::expand(&m, &r));
+    match out {
+        Ok(tokens) => tokens.into(),
+        Err(e) => e.into_compile_error().into(),
+    }
+}

@@ -1,0 +1,643 @@
+//! The parsed form of a `model!` invocation: a [`model_spec::Spec`] plus the Rust-side
+//! items (attributes, visibility, name) and the span of every item the spec's origins refer to.
+
+use model_spec::network::{Device, Network, Terminal};
+use model_spec::spec::{
+    BinOp, Coordinate, DerivedParam, Element, ElementKind, Func, Initial, Origin, Param, Spec,
+    SpecExpr, Tyre,
+};
+use proc_macro2::{Span, TokenStream, TokenTree};
+use syn::parse::{ParseStream, Parser};
+use syn::{
+    Attribute, Ident, LitFloat, LitInt, LitStr, Token, Visibility, braced, bracketed, parenthesized,
+};
+
+mod kw {
+    syn::custom_keyword!(params);
+    syn::custom_keyword!(coordinates);
+    syn::custom_keyword!(initial);
+    syn::custom_keyword!(positive);
+    syn::custom_keyword!(on);
+    syn::custom_keyword!(at);
+    syn::custom_keyword!(couples);
+    syn::custom_keyword!(with);
+    syn::custom_keyword!(to);
+    syn::custom_keyword!(ground);
+    syn::custom_keyword!(node);
+}
+
+/// The element keywords, for the "unknown element" message.
+pub const ELEMENTS: &[&str] = &[
+    "mass",
+    "inertia",
+    "coupling",
+    "spring",
+    "damper",
+    "inerter",
+    "gyroscopic",
+    "modal",
+    "force",
+    "tyre",
+    "network",
+];
+
+/// A parsed `model!` input.
+pub struct Model {
+    /// Outer attributes of the model struct (its doc comments).
+    pub attrs: Vec<Attribute>,
+    /// Its visibility.
+    pub vis: Visibility,
+    /// Its name.
+    pub ident: Ident,
+    /// The spec.
+    pub spec: Spec,
+    /// `spans[origin.0]` is where the item with that origin was written.
+    pub spans: Vec<Span>,
+}
+
+struct Cx {
+    spans: Vec<Span>,
+}
+
+impl Cx {
+    fn origin(&mut self, span: Span) -> Origin {
+        self.spans.push(span);
+        Origin(self.spans.len() as u32 - 1)
+    }
+}
+
+/// Parses the macro input.
+pub fn parse(tokens: TokenStream) -> syn::Result<Model> {
+    let mut cx = Cx { spans: Vec::new() };
+    let (attrs, vis, ident, spec) =
+        (|input: ParseStream| parse_model(input, &mut cx)).parse2(tokens)?;
+    Ok(Model {
+        attrs,
+        vis,
+        ident,
+        spec,
+        spans: cx.spans,
+    })
+}
+
+fn parse_model(
+    input: ParseStream,
+    cx: &mut Cx,
+) -> syn::Result<(Vec<Attribute>, Visibility, Ident, Spec)> {
+    let attrs = input.call(Attribute::parse_outer)?;
+    let vis: Visibility = input.parse()?;
+    input.parse::<Token![struct]>()?;
+    let ident: Ident = input.parse()?;
+    input.parse::<Token![;]>()?;
+    let mut spec = Spec::new(&ident.to_string());
+    spec.origin = cx.origin(ident.span());
+    while !input.is_empty() {
+        if input.peek(kw::params) {
+            input.parse::<kw::params>()?;
+            let content;
+            braced!(content in input);
+            while !content.is_empty() {
+                parse_param(&content, cx, &mut spec)?;
+                if content.is_empty() {
+                    break;
+                }
+                content.parse::<Token![,]>()?;
+            }
+        } else if input.peek(kw::coordinates) {
+            input.parse::<kw::coordinates>()?;
+            let content;
+            braced!(content in input);
+            while !content.is_empty() {
+                let attrs = content.call(Attribute::parse_outer)?;
+                let name: Ident = content.parse()?;
+                let description = if content.peek(LitStr) {
+                    Some(content.parse::<LitStr>()?.value())
+                } else {
+                    doc_text(&attrs)
+                };
+                spec.coords.push(Coordinate {
+                    name: name.to_string(),
+                    description,
+                    origin: cx.origin(name.span()),
+                });
+                if content.is_empty() {
+                    break;
+                }
+                content.parse::<Token![,]>()?;
+            }
+        } else if input.peek(kw::initial) {
+            input.parse::<kw::initial>()?;
+            let content;
+            braced!(content in input);
+            while !content.is_empty() {
+                let name: Ident = content.parse()?;
+                content.parse::<Token![=]>()?;
+                let value = parse_number(&content, "an initial value")?;
+                spec.initial.push(Initial {
+                    state: name.to_string(),
+                    value,
+                    origin: cx.origin(name.span()),
+                });
+                if content.is_empty() {
+                    break;
+                }
+                content.parse::<Token![,]>()?;
+            }
+        } else {
+            let el = parse_element(input, cx)?;
+            spec.elements.push(el);
+        }
+    }
+    Ok((attrs, vis, ident, spec))
+}
+
+fn doc_text(attrs: &[Attribute]) -> Option<String> {
+    let mut lines = Vec::new();
+    for a in attrs {
+        if a.path().is_ident("doc")
+            && let syn::Meta::NameValue(nv) = &a.meta
+            && let syn::Expr::Lit(syn::ExprLit {
+                lit: syn::Lit::Str(s),
+                ..
+            }) = &nv.value
+        {
+            lines.push(s.value().trim().to_string());
+        }
+    }
+    if lines.is_empty() {
+        None
+    } else {
+        Some(lines.join(" "))
+    }
+}
+
+fn parse_number(input: ParseStream, what: &str) -> syn::Result<f64> {
+    let neg = input.peek(Token![-]);
+    if neg {
+        input.parse::<Token![-]>()?;
+    }
+    let v = if input.peek(LitFloat) {
+        input.parse::<LitFloat>()?.base10_parse::<f64>()?
+    } else if input.peek(LitInt) {
+        input.parse::<LitInt>()?.base10_parse::<f64>()?
+    } else {
+        return Err(input.error(format!("expected a number ({what})")));
+    };
+    Ok(if neg { -v } else { v })
+}
+
+fn parse_unit(input: ParseStream) -> syn::Result<Option<String>> {
+    if !input.peek(syn::token::Bracket) {
+        return Ok(None);
+    }
+    let content;
+    bracketed!(content in input);
+    let tokens: TokenStream = content.parse()?;
+    let mut s = String::new();
+    let mut glue = true;
+    for t in tokens {
+        match &t {
+            TokenTree::Punct(p) => {
+                s.push(p.as_char());
+                glue = true;
+            }
+            other => {
+                if !glue {
+                    s.push(' ');
+                }
+                s.push_str(&other.to_string());
+                glue = false;
+            }
+        }
+    }
+    Ok(Some(s))
+}
+
+fn parse_param(input: ParseStream, cx: &mut Cx, spec: &mut Spec) -> syn::Result<()> {
+    let attrs = input.call(Attribute::parse_outer)?;
+    let name: Ident = input.parse()?;
+    let origin = cx.origin(name.span());
+    let derived = input.peek(Token![:]) && input.peek2(Token![=]);
+    let expr = if derived {
+        input.parse::<Token![:]>()?;
+        input.parse::<Token![=]>()?;
+        Some(parse_expr(input, cx)?)
+    } else {
+        None
+    };
+    let mut default = None;
+    if !derived {
+        if !input.peek(Token![=]) {
+            return Err(syn::Error::new(
+                name.span(),
+                format!(
+                    "parameter `{name}` needs a default value: `{name} = <number>` (or `{name} := <expression>` for a derived parameter)"
+                ),
+            ));
+        }
+        input.parse::<Token![=]>()?;
+        default = Some(parse_number(input, "the default value of a parameter")?);
+    }
+    let unit = parse_unit(input)?;
+    let positive = input.peek(kw::positive);
+    if positive {
+        input.parse::<kw::positive>()?;
+    }
+    let description = if input.peek(LitStr) {
+        Some(input.parse::<LitStr>()?.value())
+    } else {
+        doc_text(&attrs)
+    };
+    match expr {
+        Some(expr) => {
+            if positive {
+                return Err(syn::Error::new(
+                    name.span(),
+                    "a derived parameter cannot carry `positive`",
+                ));
+            }
+            spec.derived.push(DerivedParam {
+                name: name.to_string(),
+                expr,
+                unit,
+                description,
+                origin,
+            })
+        }
+        None => spec.params.push(Param {
+            name: name.to_string(),
+            default: default.expect("parsed above"),
+            unit,
+            description,
+            positive,
+            origin,
+        }),
+    }
+    Ok(())
+}
+
+/// `sum := product (('+'|'-') product)*`, `product := unary (('*'|'/') unary)*`,
+/// `unary := '-' unary | power`, `power := atom ('^' ['-'] int)?`,
+/// `atom := number | name | f '(' sum ')' | '(' sum ')'`.
+fn parse_expr(input: ParseStream, cx: &mut Cx) -> syn::Result<SpecExpr> {
+    let mut e = parse_product(input, cx)?;
+    loop {
+        let op = if input.peek(Token![+]) {
+            input.parse::<Token![+]>()?;
+            BinOp::Add
+        } else if input.peek(Token![-]) {
+            input.parse::<Token![-]>()?;
+            BinOp::Sub
+        } else {
+            return Ok(e);
+        };
+        let r = parse_product(input, cx)?;
+        e = e.bin(op, r);
+    }
+}
+
+fn parse_product(input: ParseStream, cx: &mut Cx) -> syn::Result<SpecExpr> {
+    let mut e = parse_unary(input, cx)?;
+    loop {
+        let op = if input.peek(Token![*]) {
+            input.parse::<Token![*]>()?;
+            BinOp::Mul
+        } else if input.peek(Token![/]) {
+            input.parse::<Token![/]>()?;
+            BinOp::Div
+        } else {
+            return Ok(e);
+        };
+        let r = parse_unary(input, cx)?;
+        e = e.bin(op, r);
+    }
+}
+
+fn parse_unary(input: ParseStream, cx: &mut Cx) -> syn::Result<SpecExpr> {
+    if input.peek(Token![-]) {
+        input.parse::<Token![-]>()?;
+        return Ok(SpecExpr::Neg(Box::new(parse_unary(input, cx)?)));
+    }
+    let base = parse_atom(input, cx)?;
+    if input.peek(Token![^]) {
+        input.parse::<Token![^]>()?;
+        let neg = input.peek(Token![-]);
+        if neg {
+            input.parse::<Token![-]>()?;
+        }
+        if !input.peek(LitInt) {
+            return Err(input.error("expected an integer exponent"));
+        }
+        let n: i32 = input.parse::<LitInt>()?.base10_parse()?;
+        return Ok(SpecExpr::Pow(Box::new(base), if neg { -n } else { n }));
+    }
+    Ok(base)
+}
+
+fn parse_atom(input: ParseStream, cx: &mut Cx) -> syn::Result<SpecExpr> {
+    if input.peek(syn::token::Paren) {
+        let content;
+        parenthesized!(content in input);
+        let e = parse_expr(&content, cx)?;
+        if !content.is_empty() {
+            return Err(content.error("unexpected token in expression"));
+        }
+        return Ok(e);
+    }
+    if input.peek(LitFloat) || input.peek(LitInt) {
+        return Ok(SpecExpr::Num(parse_number(input, "a number")?));
+    }
+    if input.peek(Ident) {
+        let name: Ident = input.parse()?;
+        let s = name.to_string();
+        let func = match s.as_str() {
+            "sin" => Some(Func::Sin),
+            "cos" => Some(Func::Cos),
+            "sqrt" => Some(Func::Sqrt),
+            _ => None,
+        };
+        let is_call = input.peek(syn::token::Paren);
+        if is_call && (func.is_some() || s == "dot" || s == "ddot") {
+            let content;
+            parenthesized!(content in input);
+            if let Some(f) = func {
+                let arg = parse_expr(&content, cx)?;
+                return Ok(SpecExpr::Call(f, Box::new(arg)));
+            }
+            let q: Ident = content.parse()?;
+            let order = if s == "dot" { 1 } else { 2 };
+            return Ok(SpecExpr::Deriv(q.to_string(), order, cx.origin(q.span())));
+        }
+        return Ok(SpecExpr::Name(s, cx.origin(name.span())));
+    }
+    Err(input.error("expected a number, a name or `(`"))
+}
+
+fn parse_element(input: ParseStream, cx: &mut Cx) -> syn::Result<Element> {
+    let key: Ident = input.parse().map_err(|e| {
+        syn::Error::new(
+            e.span(),
+            "expected `params`, `coordinates`, `initial` or an element",
+        )
+    })?;
+    let origin = cx.origin(key.span());
+    let k = key.to_string();
+    let kind = match k.as_str() {
+        "mass" | "inertia" | "spring" | "damper" | "inerter" => {
+            let coef = parse_expr(input, cx)?;
+            input.parse::<kw::on>()?;
+            let on = parse_expr(input, cx)?;
+            match k.as_str() {
+                "mass" | "inertia" => ElementKind::Mass { m: coef, on },
+                "spring" => ElementKind::Spring { k: coef, on },
+                "damper" => ElementKind::Damper { c: coef, on },
+                _ => ElementKind::Inerter { b: coef, on },
+            }
+        }
+        "coupling" => {
+            let m = parse_expr(input, cx)?;
+            input.parse::<kw::on>()?;
+            let a = parse_expr(input, cx)?;
+            input.parse::<Token![,]>()?;
+            let b = parse_expr(input, cx)?;
+            ElementKind::Coupling { m, a, b }
+        }
+        "gyroscopic" => {
+            let g = parse_expr(input, cx)?;
+            input.parse::<kw::couples>()?;
+            let a = parse_expr(input, cx)?;
+            input.parse::<kw::with>()?;
+            let w = parse_expr(input, cx)?;
+            ElementKind::Gyroscopic { g, a, w }
+        }
+        "force" => {
+            let value = parse_expr(input, cx)?;
+            input.parse::<kw::on>()?;
+            let q: Ident = input.parse()?;
+            ElementKind::Force {
+                value,
+                coord: q.to_string(),
+                coord_origin: cx.origin(q.span()),
+            }
+        }
+        "modal" => {
+            let q: Ident = input.parse()?;
+            let coord_origin = cx.origin(q.span());
+            let content;
+            braced!(content in input);
+            let (mut mass, mut omega, mut zeta) = (None, None, None);
+            while !content.is_empty() {
+                let field: Ident = content.parse()?;
+                let slot = match field.to_string().as_str() {
+                    "mass" => &mut mass,
+                    "frequency" => &mut omega,
+                    "damping" => &mut zeta,
+                    _ => {
+                        return Err(syn::Error::new(
+                            field.span(),
+                            "unknown modal field; expected `mass`, `frequency` or `damping`",
+                        ));
+                    }
+                };
+                if slot.is_some() {
+                    return Err(syn::Error::new(
+                        field.span(),
+                        format!("`{field}` given twice"),
+                    ));
+                }
+                *slot = Some(parse_expr(&content, cx)?);
+                separator(&content)?;
+            }
+            let need = |x: Option<SpecExpr>, f: &str| {
+                x.ok_or_else(|| {
+                    syn::Error::new(q.span(), format!("modal coordinate `{q}` needs `{f}`"))
+                })
+            };
+            ElementKind::Modal {
+                coord: q.to_string(),
+                coord_origin,
+                mass: need(mass, "mass")?,
+                omega: need(omega, "frequency")?,
+                zeta: need(zeta, "damping")?,
+            }
+        }
+        "tyre" => {
+            let state: Ident = input.parse()?;
+            let content;
+            braced!(content in input);
+            let mut t = Tyre {
+                state: state.to_string(),
+                count: None,
+                relaxation: None,
+                speed: None,
+                half_contact: None,
+                lateral: None,
+                aligning: None,
+            };
+            while !content.is_empty() {
+                let field: Ident = content.parse()?;
+                let dup = || syn::Error::new(field.span(), format!("`{field}` given twice"));
+                match field.to_string().as_str() {
+                    "count" | "relaxation" | "speed" | "half_contact" => {
+                        let slot = match field.to_string().as_str() {
+                            "count" => &mut t.count,
+                            "relaxation" => &mut t.relaxation,
+                            "speed" => &mut t.speed,
+                            _ => &mut t.half_contact,
+                        };
+                        if slot.is_some() {
+                            return Err(dup());
+                        }
+                        *slot = Some(parse_expr(&content, cx)?);
+                    }
+                    "lateral" => {
+                        if t.lateral.is_some() {
+                            return Err(dup());
+                        }
+                        let cf = parse_expr(&content, cx)?;
+                        content.parse::<kw::at>()?;
+                        t.lateral = Some((cf, parse_expr(&content, cx)?));
+                    }
+                    "aligning" => {
+                        if t.aligning.is_some() {
+                            return Err(dup());
+                        }
+                        let cm = parse_expr(&content, cx)?;
+                        content.parse::<kw::on>()?;
+                        t.aligning = Some((cm, parse_expr(&content, cx)?));
+                    }
+                    _ => {
+                        return Err(syn::Error::new(
+                            field.span(),
+                            "unknown tyre field; expected `count`, `relaxation`, `speed`, `half_contact`, `lateral` or `aligning`",
+                        ));
+                    }
+                }
+                separator(&content)?;
+            }
+            // The tyre's origin is its state name, so tyre errors point there.
+            let el = Element {
+                kind: ElementKind::Tyre(t),
+                origin: cx.origin(state.span()),
+            };
+            if input.peek(Token![;]) {
+                input.parse::<Token![;]>()?;
+            }
+            return Ok(el);
+        }
+        "network" => {
+            let from = parse_terminal(input, cx)?;
+            input.parse::<kw::to>()?;
+            let to = parse_terminal(input, cx)?;
+            input.parse::<Token![:]>()?;
+            let device = parse_parallel(input, cx)?;
+            ElementKind::Network(Network { from, to, device })
+        }
+        _ => {
+            let near = model_spec::runtime::suggest(&k, ELEMENTS.iter().copied());
+            let hint = match near.first() {
+                Some(n) => format!("; did you mean `{n}`?"),
+                None => format!("; expected one of {}", ELEMENTS.join(", ")),
+            };
+            return Err(syn::Error::new(
+                key.span(),
+                format!("unknown element `{k}`{hint}"),
+            ));
+        }
+    };
+    if matches!(kind, ElementKind::Modal { .. }) {
+        if input.peek(Token![;]) {
+            input.parse::<Token![;]>()?;
+        }
+    } else {
+        input.parse::<Token![;]>()?;
+    }
+    Ok(Element { kind, origin })
+}
+
+fn separator(content: ParseStream) -> syn::Result<()> {
+    if content.is_empty() {
+        return Ok(());
+    }
+    if content.peek(Token![,]) {
+        content.parse::<Token![,]>()?;
+    } else {
+        content.parse::<Token![;]>()?;
+    }
+    Ok(())
+}
+
+fn parse_terminal(input: ParseStream, cx: &mut Cx) -> syn::Result<Terminal> {
+    if input.peek(kw::ground) {
+        input.parse::<kw::ground>()?;
+        return Ok(Terminal::Ground);
+    }
+    Ok(Terminal::Expr(parse_expr(input, cx)?))
+}
+
+/// `parallel := series ('|' series)*`, `series := item ('+' item)*`,
+/// `item := spring(e) | damper(e) | inerter(e) | node(name) | '(' parallel ')'`.
+fn parse_parallel(input: ParseStream, cx: &mut Cx) -> syn::Result<Device> {
+    let mut items = vec![parse_series(input, cx)?];
+    while input.peek(Token![|]) && !input.peek(Token![||]) {
+        input.parse::<Token![|]>()?;
+        items.push(parse_series(input, cx)?);
+    }
+    Ok(if items.len() == 1 {
+        items.pop().unwrap()
+    } else {
+        Device::Parallel(items)
+    })
+}
+
+fn parse_series(input: ParseStream, cx: &mut Cx) -> syn::Result<Device> {
+    let mut items = vec![parse_device(input, cx)?];
+    while input.peek(Token![+]) {
+        input.parse::<Token![+]>()?;
+        items.push(parse_device(input, cx)?);
+    }
+    Ok(if items.len() == 1 {
+        items.pop().unwrap()
+    } else {
+        Device::Series(items)
+    })
+}
+
+fn parse_device(input: ParseStream, cx: &mut Cx) -> syn::Result<Device> {
+    let content;
+    if input.peek(syn::token::Paren) {
+        parenthesized!(content in input);
+        let d = parse_parallel(&content, cx)?;
+        if !content.is_empty() {
+            return Err(content.error("unexpected token in device"));
+        }
+        return Ok(d);
+    }
+    let key: Ident = input.parse().map_err(|e| {
+        syn::Error::new(
+            e.span(),
+            "expected `spring(..)`, `damper(..)`, `inerter(..)`, `node(..)` or `(`",
+        )
+    })?;
+    let k = key.to_string();
+    if !matches!(k.as_str(), "spring" | "damper" | "inerter" | "node") {
+        return Err(syn::Error::new(
+            key.span(),
+            format!("unknown device `{k}`; expected `spring`, `damper`, `inerter` or `node`"),
+        ));
+    }
+    parenthesized!(content in input);
+    if k == "node" {
+        let name: Ident = content.parse()?;
+        return Ok(Device::Node(name.to_string(), cx.origin(name.span())));
+    }
+    let e = parse_expr(&content, cx)?;
+    if !content.is_empty() {
+        return Err(content.error("unexpected token in device"));
+    }
+    Ok(match k.as_str() {
+        "spring" => Device::Spring(e),
+        "damper" => Device::Damper(e),
+        _ => Device::Inerter(e),
+    })
+}

@@ -1,0 +1,635 @@
+//! Code generation: the parameter struct, the model struct, its first-order equations and
+//! the solver trait impls, from a derived [`Reduced`] model.
+//!
+//! Every parameter-only quantity is computed once in `new`: derived parameters, the entries
+//! of the state matrix A (linear models), the parameter-only coefficient of every state
+//! monomial of the rates (nonlinear models) and the inverses of constant numeric mass-matrix
+//! blocks. `rhs` then does state arithmetic only: for a linear model the unrolled product of
+//! A's structurally non-zero entries with x (entries ±1 without a multiplication), or a dense
+//! matrix-vector product when A is large and dense.
+
+use std::collections::BTreeMap;
+
+use model_spec::Reduced;
+use model_spec::expr::{Atom, Coef, Expr, Mono, Sym, Term};
+use model_spec::reduce::StateKind;
+use proc_macro2::{Literal, TokenStream};
+use quote::{format_ident, quote};
+
+use crate::ast::Model;
+
+/// Above this many unrolled multiply-adds the linear `rhs` uses a dense product instead.
+const UNROLL_MAX: usize = 1024;
+
+fn lit(x: f64) -> TokenStream {
+    let l = Literal::f64_suffixed(x.abs());
+    if x.is_sign_negative() {
+        quote!((-#l))
+    } else {
+        quote!(#l)
+    }
+}
+
+fn code(e: &Expr, name: &impl Fn(&Sym) -> String) -> TokenStream {
+    e.to_rust(name)
+        .parse()
+        .expect("printed expressions are valid Rust")
+}
+
+struct Names<'a> {
+    red: &'a Reduced,
+}
+
+impl Names<'_> {
+    /// Parameters as the local variables of `new`.
+    fn local(&self, s: &Sym) -> String {
+        match s {
+            Sym::Param(i) => self.red.system.params[*i as usize].name.clone(),
+            _ => "f64::NAN".into(),
+        }
+    }
+
+    /// Parameters from `self.v`, states from `x`, time `t`.
+    fn runtime(&self, s: &Sym) -> String {
+        match s {
+            Sym::Param(i) => format!("self.v[{i}]"),
+            Sym::Time => "t".into(),
+            _ => match self.red.state_index(s) {
+                Some(k) => format!("x[{k}]"),
+                None => "f64::NAN".into(),
+            },
+        }
+    }
+}
+
+fn param_only(a: &Atom) -> bool {
+    match a {
+        Atom::Sym(s) => matches!(s, Sym::Param(_)),
+        Atom::Sin(x) | Atom::Cos(x) | Atom::Sqrt(x) | Atom::Group(x) => {
+            !x.any_sym(&|s| !matches!(s, Sym::Param(_)))
+        }
+    }
+}
+
+/// Precomputed parameter-only coefficients, deduplicated.
+struct Consts {
+    list: Vec<Expr>,
+    index: BTreeMap<Expr, usize>,
+}
+
+impl Consts {
+    fn get(&mut self, e: Expr) -> usize {
+        if let Some(&i) = self.index.get(&e) {
+            return i;
+        }
+        self.list.push(e.clone());
+        self.index.insert(e, self.list.len() - 1);
+        self.list.len() - 1
+    }
+
+    /// `e` as Σ k_s · S_s(x): each state monomial S_s times its precomputed coefficient.
+    fn split(&mut self, e: &Expr, names: &Names) -> TokenStream {
+        let mut groups: BTreeMap<Mono, Vec<Term>> = BTreeMap::new();
+        for t in e.terms() {
+            let (p, s): (Mono, Mono) = t.mono.iter().cloned().partition(|(a, _)| param_only(a));
+            groups.entry(s).or_default().push(Term {
+                mono: p,
+                coef: t.coef,
+            });
+        }
+        let mut parts = Vec::new();
+        for (state_part, coef_terms) in groups {
+            let coef = Expr::sum(coef_terms.into_iter().map(|t| term_expr(t.coef, t.mono)));
+            let monomial = term_expr(Coef::ONE, state_part.clone());
+            let m = code(&monomial, &|s| names.runtime(s));
+            let part = match coef.as_const() {
+                Some(c) if state_part.is_empty() => lit(c.to_f64()),
+                Some(c) if c.is_one() => m,
+                Some(c) if c == Coef::int(-1) => quote!(-(#m)),
+                Some(c) => {
+                    let c = lit(c.to_f64());
+                    quote!(#c * #m)
+                }
+                None => {
+                    let k = self.get(coef);
+                    if state_part.is_empty() {
+                        quote!(self.k[#k])
+                    } else {
+                        quote!(self.k[#k] * #m)
+                    }
+                }
+            };
+            parts.push(part);
+        }
+        if parts.is_empty() {
+            quote!(0.0)
+        } else {
+            quote!(#(#parts)+*)
+        }
+    }
+}
+
+fn term_expr(coef: Coef, mono: Mono) -> Expr {
+    // Rebuild through the public constructors so the result is canonical.
+    let mut e = Expr::num(coef);
+    for (a, n) in mono {
+        let base = match a {
+            Atom::Sym(s) => Expr::sym(s),
+            Atom::Sin(x) => x.sin(),
+            Atom::Cos(x) => x.cos(),
+            Atom::Sqrt(x) => x.sqrt(),
+            Atom::Group(x) => x,
+        };
+        e = e.mul(&base.powi(n));
+    }
+    e
+}
+
+/// Emits the items for a derived model.
+pub fn expand(model: &Model, red: &Reduced) -> TokenStream {
+    let names = Names { red };
+    let sys = &red.system;
+    let vis = &model.vis;
+    let ident = &model.ident;
+    let attrs = &model.attrs;
+    let params_ident = format_ident!("{}Params", ident);
+    let n = red.states.len();
+    let base = &sys.params[..sys.n_base];
+    let derived = &sys.params[sys.n_base..];
+    let nv = sys.params.len();
+
+    // ---- parameter struct
+    let fields = base.iter().map(|p| {
+        let f = format_ident!("{}", p.name);
+        let mut doc = p.description.clone().unwrap_or_else(|| p.name.clone());
+        if let Some(u) = &p.unit {
+            doc.push_str(&format!(" [{u}]"));
+        }
+        doc.push_str(&format!(
+            " (default {:?}{})",
+            p.default,
+            if p.positive { ", positive" } else { "" }
+        ));
+        quote!(#[doc = #doc] pub #f: f64,)
+    });
+    let defaults = base.iter().map(|p| {
+        let f = format_ident!("{}", p.name);
+        let v = lit(p.default);
+        quote!(#f: #v,)
+    });
+    let pnames: Vec<&str> = base.iter().map(|p| p.name.as_str()).collect();
+    let get_arms = base.iter().map(|p| {
+        let f = format_ident!("{}", p.name);
+        let s = &p.name;
+        quote!(#s => ::core::option::Option::Some(self.#f),)
+    });
+    let set_arms = base.iter().map(|p| {
+        let f = format_ident!("{}", p.name);
+        let s = &p.name;
+        let pos = p.positive;
+        quote!(#s => {
+            ::model_spec::runtime::check_value(#s, value, #pos)?;
+            self.#f = value;
+            ::core::result::Result::Ok(())
+        })
+    });
+    let checks = base.iter().map(|p| {
+        let f = format_ident!("{}", p.name);
+        let s = &p.name;
+        let pos = p.positive;
+        quote!(::model_spec::runtime::check_value(#s, self.#f, #pos)?;)
+    });
+    let field_idents: Vec<_> = base.iter().map(|p| format_ident!("{}", p.name)).collect();
+    let mut params_doc = format!("Parameters of [`{ident}`], with the spec's defaults.");
+    if !derived.is_empty() {
+        params_doc.push_str("\n\nDerived parameters (computed by the model, never set):");
+        for d in derived {
+            let def = d
+                .derived
+                .as_ref()
+                .map(|e| e.to_text(&|s| sys.sym_name(s)))
+                .unwrap_or_default();
+            params_doc.push_str(&format!("\n- `{} = {}`", d.name, def));
+            if let Some(desc) = &d.description {
+                params_doc.push_str(&format!(": {desc}"));
+            }
+        }
+    }
+
+    // ---- construction: derived parameters, checks
+    let derived_lets = derived.iter().map(|d| {
+        let f = format_ident!("{}", d.name);
+        let e = code(d.derived.as_ref().expect("derived"), &|s| names.local(s));
+        let s = &d.name;
+        quote!(
+            let #f: f64 = #e;
+            ::model_spec::runtime::check_value(#s, #f, false)?;
+        )
+    });
+    let all_idents: Vec<_> = sys
+        .params
+        .iter()
+        .map(|p| format_ident!("{}", p.name))
+        .collect();
+    let det_checks = red.determinants.iter().map(|d| {
+        let e = code(&d.det, &|s| names.local(s));
+        let what = d.coords.join(", ");
+        quote!({
+            let __det: f64 = #e;
+            if !(__det != 0.0 && __det.is_finite()) {
+                return ::core::result::Result::Err(::model_spec::runtime::ParamError::Singular { what: #what.to_string() });
+            }
+        })
+    });
+
+    let state_names: Vec<&str> = red.states.iter().map(|s| s.name.as_str()).collect();
+    let mut consts = Consts {
+        list: Vec::new(),
+        index: BTreeMap::new(),
+    };
+    let linear = red.linear.as_ref();
+
+    // ---- rhs, state matrix, jacobian
+    let mut new_extra = Vec::new(); // statements in `new` after the derived parameters
+    let mut struct_fields = Vec::new();
+    let mut init_fields = Vec::new();
+    let rhs_body;
+    let jacobian_body;
+    let mut linear_items = quote!();
+    if let Some(lin) = linear {
+        let mut entries = Vec::new();
+        let mut rows_code = Vec::new();
+        let mut unrolled = 0usize;
+        for (i, row) in lin.rows.iter().enumerate() {
+            let mut terms = Vec::new();
+            match row {
+                Some(r) => {
+                    for (j, e) in r.iter().enumerate() {
+                        if e.is_zero() {
+                            continue;
+                        }
+                        unrolled += 1;
+                        match e.as_const() {
+                            Some(c) if c.is_one() => terms.push(quote!(x[#j])),
+                            Some(c) if c == Coef::int(-1) => terms.push(quote!(-x[#j])),
+                            _ => terms.push(quote!(self.a[(#i, #j)] * x[#j])),
+                        }
+                        let v = code(e, &|s| names.local(s));
+                        entries.push(quote!(__a[(#i, #j)] = #v;));
+                    }
+                }
+                None => {
+                    unrolled += n;
+                    for j in 0..n {
+                        terms.push(quote!(self.a[(#i, #j)] * x[#j]));
+                    }
+                }
+            }
+            let sum = if terms.is_empty() {
+                quote!(0.0)
+            } else {
+                quote!(#(#terms)+*)
+            };
+            rows_code.push(quote!(dx[#i] = #sum;));
+        }
+        let mut blocks = Vec::new();
+        for (b, jr) in red.numeric.iter().zip(&lin.block_jacobians) {
+            let m = b.states.len();
+            let jm = b
+                .matrix
+                .iter()
+                .flatten()
+                .map(|e| code(e, &|s| names.local(s)));
+            let rm = jr.iter().flatten().map(|e| code(e, &|s| names.local(s)));
+            let what = b.coords.join(", ");
+            let rows = b
+                .states
+                .iter()
+                .enumerate()
+                .map(|(k, s)| quote!(__a.set_row(#s, &__z.row(#k));));
+            blocks.push(quote!({
+                let __jm = ::nalgebra::SMatrix::<f64, #m, #m>::from_row_slice(&[#(#jm),*]);
+                let __rm = ::nalgebra::SMatrix::<f64, #m, #n>::from_row_slice(&[#(#rm),*]);
+                let __z = __jm.lu().solve(&__rm).ok_or_else(|| ::model_spec::runtime::ParamError::Singular { what: #what.to_string() })?;
+                #(#rows)*
+            }));
+        }
+        new_extra.push(quote!(
+            let mut __a = ::nalgebra::SMatrix::<f64, #n, #n>::zeros();
+            #(#entries)*
+            #(#blocks)*
+            for __i in 0..#n {
+                for __j in 0..#n {
+                    if !__a[(__i, __j)].is_finite() {
+                        return ::core::result::Result::Err(::model_spec::runtime::ParamError::NonFinite {
+                            name: ::std::format!("A[{}, {}]", Self::STATE_NAMES[__i], Self::STATE_NAMES[__j]),
+                            value: __a[(__i, __j)],
+                        });
+                    }
+                }
+            }
+        ));
+        struct_fields.push(quote!(a: ::nalgebra::SMatrix<f64, #n, #n>,));
+        init_fields.push(quote!(a: __a,));
+        rhs_body = if unrolled <= UNROLL_MAX {
+            quote!(#(#rows_code)*)
+        } else {
+            quote!(dx.gemv(1.0, &self.a, x, 0.0);)
+        };
+        jacobian_body = quote!(self.a);
+        linear_items = quote!(
+            /// The state matrix A of x′ = A x (precomputed at construction).
+            pub fn state_matrix(&self) -> ::nalgebra::SMatrix<f64, #n, #n> {
+                self.a
+            }
+        );
+    } else {
+        let mut stmts = Vec::new();
+        for (i, r) in red.rates.iter().enumerate() {
+            if let Some(e) = r {
+                let c = consts.split(e, &names);
+                stmts.push(quote!(dx[#i] = #c;));
+            }
+        }
+        for (bi, b) in red.numeric.iter().enumerate() {
+            let m = b.states.len();
+            let rs: Vec<_> = b.rhs.iter().map(|e| consts.split(e, &names)).collect();
+            let what = b.coords.join(", ");
+            let sets = b
+                .states
+                .iter()
+                .enumerate()
+                .map(|(k, s)| quote!(dx[#s] = z[#k];));
+            if b.constant {
+                let f = format_ident!("jinv{}", bi);
+                let local = format_ident!("__jinv{}", bi);
+                let jm = b
+                    .matrix
+                    .iter()
+                    .flatten()
+                    .map(|e| code(e, &|s| names.local(s)));
+                new_extra.push(quote!(
+                    let #local = ::nalgebra::SMatrix::<f64, #m, #m>::from_row_slice(&[#(#jm),*])
+                        .try_inverse()
+                        .ok_or_else(|| ::model_spec::runtime::ParamError::Singular { what: #what.to_string() })?;
+                ));
+                struct_fields.push(quote!(#f: ::nalgebra::SMatrix<f64, #m, #m>,));
+                init_fields.push(quote!(#f: #local,));
+                stmts.push(quote!({
+                    let r = ::nalgebra::SVector::<f64, #m>::from_column_slice(&[#(#rs),*]);
+                    let z = self.#f * r;
+                    #(#sets)*
+                }));
+            } else {
+                let jm = b
+                    .matrix
+                    .iter()
+                    .flatten()
+                    .map(|e| code(e, &|s| names.runtime(s)));
+                stmts.push(quote!({
+                    let r = ::nalgebra::SVector::<f64, #m>::from_column_slice(&[#(#rs),*]);
+                    let jm = ::nalgebra::SMatrix::<f64, #m, #m>::from_row_slice(&[#(#jm),*]);
+                    // A mass matrix singular at this state gives NaN rates (documented).
+                    let z = jm.lu().solve(&r).unwrap_or_else(|| ::nalgebra::SVector::<f64, #m>::repeat(f64::NAN));
+                    #(#sets)*
+                }));
+            }
+        }
+        rhs_body = quote!(#(#stmts)*);
+        jacobian_body = if red.numeric.is_empty() {
+            let mut entries = Vec::new();
+            for (i, r) in red.rates.iter().enumerate() {
+                let Some(e) = r else { continue };
+                for j in 0..n {
+                    let d = e.diff(red.state_sym(j));
+                    if !d.is_zero() {
+                        let c = code(&d, &|s| names.runtime(s));
+                        entries.push(quote!(jac[(#i, #j)] = #c;));
+                    }
+                }
+            }
+            quote!(
+                let _ = (t, x);
+                let mut jac = ::nalgebra::SMatrix::<f64, #n, #n>::zeros();
+                #(#entries)*
+                jac
+            )
+        } else {
+            // Rates from numeric solves: central differences (as the trait's default).
+            quote!(
+                let mut jac = ::nalgebra::SMatrix::<f64, #n, #n>::zeros();
+                let mut xp = *x;
+                let mut fp = ::nalgebra::SVector::<f64, #n>::zeros();
+                let mut fm = ::nalgebra::SVector::<f64, #n>::zeros();
+                for j in 0..#n {
+                    let h = f64::EPSILON.sqrt() * x[j].abs().max(1.0);
+                    xp[j] = x[j] + h;
+                    self.rhs(t, &xp, &mut fp);
+                    xp[j] = x[j] - h;
+                    self.rhs(t, &xp, &mut fm);
+                    xp[j] = x[j];
+                    jac.set_column(j, &((fp - fm) / (2.0 * h)));
+                }
+                jac
+            )
+        };
+    }
+    let nk = consts.list.len();
+    let k_values = consts.list.iter().map(|e| code(e, &|s| names.local(s)));
+    let kinetic = code(&red.kinetic, &|s| names.runtime(s));
+    let potential = code(&red.potential, &|s| names.runtime(s));
+    let initial = red.initial.iter().map(|v| lit(*v));
+    let set_initial_arms = state_names
+        .iter()
+        .enumerate()
+        .map(|(i, s)| quote!(#s => { x[#i] = value; ::core::result::Result::Ok(()) }));
+    let equations = red.describe();
+
+    let kinds: Vec<String> = red
+        .states
+        .iter()
+        .map(|s| {
+            let what = match s.kind {
+                StateKind::Position => "position",
+                StateKind::Velocity => "velocity",
+                StateKind::FirstOrder => "first-order state",
+            };
+            format!("`{}` ({what})", s.name)
+        })
+        .collect();
+    let model_doc = format!(
+        "\n\nGenerated by `model!`: {n} states, {}. Build with [`{ident}::new`] from [`{params_ident}`]; \
+         the derived equations are in [`{ident}::equations`].{}",
+        kinds.join(", "),
+        if linear.is_some() {
+            " The model is linear: x′ = A x."
+        } else {
+            ""
+        }
+    );
+
+    let trait_linear = if linear.is_some() {
+        quote!(
+            impl ::solver::LinearModel<#n> for #ident {
+                fn state_matrix(&self) -> ::nalgebra::SMatrix<f64, #n, #n> {
+                    self.a
+                }
+            }
+        )
+    } else {
+        quote!()
+    };
+
+    quote! {
+        #[doc = #params_doc]
+        #[allow(non_snake_case)]
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        #vis struct #params_ident {
+            #(#fields)*
+        }
+
+        impl ::core::default::Default for #params_ident {
+            fn default() -> Self {
+                Self { #(#defaults)* }
+            }
+        }
+
+        impl #params_ident {
+            /// The parameter names, in declaration order.
+            pub const PARAM_NAMES: &'static [&'static str] = &[#(#pnames),*];
+
+            /// The value of the parameter `name`, if there is one.
+            pub fn get(&self, name: &str) -> ::core::option::Option<f64> {
+                match name {
+                    #(#get_arms)*
+                    _ => ::core::option::Option::None,
+                }
+            }
+
+            /// Sets the parameter `name`; rejects unknown names (suggesting near ones),
+            /// non-finite values and values violating a positivity constraint.
+            pub fn set(&mut self, name: &str, value: f64) -> ::core::result::Result<(), ::model_spec::runtime::ParamError> {
+                match name {
+                    #(#set_arms)*
+                    _ => ::core::result::Result::Err(::model_spec::runtime::unknown_param(name, Self::PARAM_NAMES)),
+                }
+            }
+
+            /// Checks every value: finite, and positive where declared so.
+            pub fn validate(&self) -> ::core::result::Result<(), ::model_spec::runtime::ParamError> {
+                #(#checks)*
+                ::core::result::Result::Ok(())
+            }
+        }
+
+        #(#attrs)*
+        #[doc = #model_doc]
+        #[derive(Debug, Clone)]
+        #vis struct #ident {
+            params: #params_ident,
+            v: [f64; #nv],
+            k: [f64; #nk],
+            #(#struct_fields)*
+        }
+
+        impl #ident {
+            /// The number of states.
+            pub const N_STATES: usize = #n;
+            /// The state names, in state-vector order.
+            pub const STATE_NAMES: &'static [&'static str] = &[#(#state_names),*];
+
+            /// Builds the model: validates the parameters and precomputes every
+            /// parameter-only quantity (derived parameters, coefficients, inverses).
+            #[allow(non_snake_case, unused_variables, clippy::all)]
+            pub fn new(__params: #params_ident) -> ::core::result::Result<Self, ::model_spec::runtime::ParamError> {
+                __params.validate()?;
+                let #params_ident { #(#field_idents),* } = __params;
+                #(#derived_lets)*
+                #(#det_checks)*
+                let __v: [f64; #nv] = [#(#all_idents),*];
+                #(#new_extra)*
+                let __k: [f64; #nk] = [#(#k_values),*];
+                for (__i, __value) in __k.iter().enumerate() {
+                    if !__value.is_finite() {
+                        return ::core::result::Result::Err(::model_spec::runtime::ParamError::NonFinite {
+                            name: ::std::format!("precomputed coefficient {}", __i),
+                            value: *__value,
+                        });
+                    }
+                }
+                ::core::result::Result::Ok(Self { params: __params, v: __v, k: __k, #(#init_fields)* })
+            }
+
+            /// The parameters the model was built with.
+            pub fn params(&self) -> &#params_ident {
+                &self.params
+            }
+
+            /// The spec's initial state (unlisted states are zero).
+            pub fn initial_state(&self) -> ::nalgebra::SVector<f64, #n> {
+                ::nalgebra::SVector::<f64, #n>::from_column_slice(&[#(#initial),*])
+            }
+
+            /// Sets state `name` of `x`; rejects unknown names and non-finite values.
+            pub fn set_initial(x: &mut ::nalgebra::SVector<f64, #n>, name: &str, value: f64) -> ::core::result::Result<(), ::model_spec::runtime::ParamError> {
+                ::model_spec::runtime::check_value(name, value, false)?;
+                match name {
+                    #(#set_initial_arms)*
+                    _ => ::core::result::Result::Err(::model_spec::runtime::unknown_state(name, Self::STATE_NAMES)),
+                }
+            }
+
+            /// The right-hand side x′ = f(t, x), written into `dx`.
+            #[inline]
+            #[allow(unused_variables, clippy::all)]
+            pub fn rhs(&self, t: f64, x: &::nalgebra::SVector<f64, #n>, dx: &mut ::nalgebra::SVector<f64, #n>) {
+                #rhs_body
+            }
+
+            /// The Jacobian ∂f/∂x.
+            #[allow(unused_variables, clippy::all)]
+            pub fn jacobian(&self, t: f64, x: &::nalgebra::SVector<f64, #n>) -> ::nalgebra::SMatrix<f64, #n, #n> {
+                #jacobian_body
+            }
+
+            #linear_items
+
+            /// The derivation: energies, Lagrange's equations and the first-order form.
+            pub fn equations() -> &'static str {
+                #equations
+            }
+
+            /// The kinetic energy T at state `x`.
+            #[allow(unused_variables, clippy::all)]
+            pub fn kinetic_energy(&self, x: &::nalgebra::SVector<f64, #n>) -> f64 {
+                let t = 0.0f64;
+                #kinetic
+            }
+
+            /// The potential energy V at state `x`.
+            #[allow(unused_variables, clippy::all)]
+            pub fn potential_energy(&self, x: &::nalgebra::SVector<f64, #n>) -> f64 {
+                let t = 0.0f64;
+                #potential
+            }
+        }
+
+        impl ::solver::OdeModel<#n> for #ident {
+            #[inline]
+            fn rhs(&self, t: f64, x: &::nalgebra::SVector<f64, #n>, dx: &mut ::nalgebra::SVector<f64, #n>) {
+                #ident::rhs(self, t, x, dx)
+            }
+            fn jacobian(&self, t: f64, x: &::nalgebra::SVector<f64, #n>) -> ::nalgebra::SMatrix<f64, #n, #n> {
+                #ident::jacobian(self, t, x)
+            }
+        }
+
+        #trait_linear
+
+        impl ::solver::StateNames for #ident {
+            fn state_names(&self) -> &'static [&'static str] {
+                Self::STATE_NAMES
+            }
+        }
+    }
+}
