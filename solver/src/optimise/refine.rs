@@ -3,11 +3,13 @@
 //! Around a point s (scaled coordinates), with central finite-difference gradient g of f and
 //! Jacobian J of c (step `fd.step`, see [`FdSettings`]), each iteration solves the elastic QP
 //!
-//! min ½ dᵀH d + gᵀd + σ Σᵢ tᵢ   s.t.   cᵢ + Jᵢ d − tᵢ ≤ 0,  t ≥ 0,
+//! min ½ dᵀH d + gᵀd + σ Σᵢ tᵢ   s.t.   cᵢ + Jᵢ d − tᵢ ≤ τ,  t ≥ 0,
 //!                                     max(l − s, −Δ) ≤ d ≤ min(u − s, Δ)
 //!
 //! over the constraints i that the linear model can activate within the trust region
-//! (cᵢ + ‖Jᵢ‖₁ Δ ≥ 0, the "near-active" set; the others are still checked at the trial point).
+//! (cᵢ + ‖Jᵢ‖₁ Δ ≥ 0, the "near-active" set; the others are still checked at the trial point),
+//! with τ = v, the current violation, if that is within `constraint_tolerance` (a step may keep
+//! but not raise it) and τ = 0 otherwise.
 //! The slacks t keep the QP feasible from an infeasible start; σ = `elastic_weight` ·
 //! ‖g‖₂ / minᵢ ‖Jᵢ‖₂ exceeds the multipliers at a regular KKT point, so t = 0 whenever the
 //! linearised constraints are compatible. H is a damped-BFGS (Powell) approximation of the
@@ -23,12 +25,17 @@
 //! an accepted one with ratio actual/predicted reduction > 0.75 at the trust-region boundary
 //! doubles Δ (at most `max_radius`), one with ratio < 0.25 halves it.
 //!
-//! KKT residual at the current point, from the multipliers λ of the QP solved there (bound
-//! multipliers ν only where the variable bound, not the trust region, is the active row):
-//! stationarity ‖g + Jᵀλ − ν_l + ν_u‖∞, feasibility v, complementarity
-//! max(|λᵢ cᵢ|, ν_l,ⱼ (sⱼ − lⱼ), ν_u,ⱼ (uⱼ − sⱼ)). The run stops when stationarity and
-//! complementarity are ≤ `kkt_tolerance` at a feasible point, when Δ < `min_radius`, or at the
-//! iteration/evaluation limits. Everything is in scaled coordinates.
+//! If the trial point violates a constraint more than allowed, one second-order correction is
+//! tried: each linearised constraint is tightened by the linearisation error observed at the
+//! trial point, cᵢ(s + d) − cᵢ(s) − Jᵢ d, and the QP re-solved (one more evaluation).
+//!
+//! KKT residual at the current point, with least-squares multipliers over the ε-active set
+//! (constraints with cᵢ ≥ −`constraint_tolerance`, bounds within 1e-8): (λ, ν_l, ν_u) ≥ 0
+//! minimising ½‖g + Jᵀλ − ν_l + ν_u‖² (a small Clarabel QP, independent of the trust region).
+//! Stationarity is ‖g + Jᵀλ − ν_l + ν_u‖∞, complementarity max(|λᵢ cᵢ|, ν_l,ⱼ (sⱼ − lⱼ),
+//! ν_u,ⱼ (uⱼ − sⱼ)), feasibility v. The run stops when
+//! stationarity and complementarity are ≤ `kkt_tolerance` at a feasible point, when
+//! Δ < `min_radius`, or at the iteration/evaluation limits. Everything is in scaled coordinates.
 //!
 //! Defaults: Δ₀ = 0.05, `min_radius` 1e-9, `max_radius` 0.5, `kkt_tolerance` 1e-6,
 //! `max_iterations` 50, `max_evaluations` 50·(2N + 1), constraint tolerance 1e-6,
@@ -274,8 +281,8 @@ pub fn refine<P: Problem + ?Sized>(
     let mut hess: Option<DMatrix<f64>> = None;
     let mut fd_buf = FdBuffers::default();
     let mut need_derivatives = true;
-    // Data of the last accepted step for the BFGS update: (step d, ∇L at the old point).
-    let mut last_step: Option<(DVector<f64>, DVector<f64>)> = None;
+    // The last accepted step and the derivatives before it, for the BFGS update.
+    let mut last_step: Option<(DVector<f64>, DVector<f64>, DMatrix<f64>)> = None;
     let mut f0c = vec![0.0; 1 + m];
     let zero_shift = vec![0.0; m];
 
@@ -308,14 +315,28 @@ pub fn refine<P: Problem + ?Sized>(
             g.copy_from(&grad_buf.row(0).transpose());
             jac.copy_from(&grad_buf.rows(1, m));
             need_derivatives = false;
-            let lag_grad = &g + jac.transpose() * DVector::from_column_slice(&lambda);
+
+            // Least-squares multipliers and the KKT residual at s.
+            let (mult, res, status) = kkt_multipliers(&g, &jac, &c, &s, (&lo, &hi), v, ctol)?;
+            qp_status = Some(status);
+            kkt = Some(res);
+            lambda.copy_from_slice(&mult);
+            if v <= ctol
+                && res.stationarity <= settings.kkt_tolerance
+                && res.complementarity <= settings.kkt_tolerance
+            {
+                break RefineStatus::Kkt;
+            }
+
+            let lam = DVector::from_column_slice(&lambda);
             match (&mut hess, last_step.take()) {
                 (None, _) => {
                     let scale = g.amax().max(1e-8) / settings.initial_radius;
                     hess = Some(DMatrix::identity(n, n) * scale);
                 }
-                (Some(h), Some((d, old_lag_grad))) => {
-                    damped_bfgs(h, &d, &(&lag_grad - old_lag_grad))
+                (Some(h), Some((d, g_old, jac_old))) => {
+                    let y = (&g - g_old) + (&jac - jac_old).transpose() * lam;
+                    damped_bfgs(h, &d, &y)
                 }
                 _ => {}
             }
@@ -344,6 +365,7 @@ pub fn refine<P: Problem + ?Sized>(
             lo: &lo,
             hi: &hi,
             delta,
+            target: if v <= ctol { v } else { 0.0 },
         };
         let sol = data.solve(&active, &zero_shift, settings.elastic_weight)?;
         qp_status = Some(sol.status);
@@ -354,40 +376,6 @@ pub fn refine<P: Problem + ?Sized>(
             }
             continue;
         }
-        lambda.fill(0.0);
-        for (r, &i) in active.iter().enumerate() {
-            lambda[i] = sol.ineq_multipliers[r].max(0.0);
-        }
-
-        // KKT residual at s from the QP multipliers.
-        let mut stat = &g + jac.transpose() * DVector::from_column_slice(&lambda);
-        let mut comp = lambda
-            .iter()
-            .zip(&c)
-            .fold(0.0_f64, |a, (l, ci)| a.max((l * ci).abs()));
-        for j in 0..n {
-            if lo[j] - s[j] >= -delta {
-                stat[j] -= sol.lower_multipliers[j];
-                comp = comp.max(sol.lower_multipliers[j] * (s[j] - lo[j]));
-            }
-            if hi[j] - s[j] <= delta {
-                stat[j] += sol.upper_multipliers[j];
-                comp = comp.max(sol.upper_multipliers[j] * (hi[j] - s[j]));
-            }
-        }
-        let res = KktResidual {
-            stationarity: stat.amax(),
-            feasibility: v,
-            complementarity: comp,
-        };
-        kkt = Some(res);
-        if v <= ctol
-            && res.stationarity <= settings.kkt_tolerance
-            && res.complementarity <= settings.kkt_tolerance
-        {
-            break RefineStatus::Kkt;
-        }
-
         // Trial point; if it violates a constraint the linearisation missed, one second-order
         // correction: shift each linearised constraint by the error seen at the trial point.
         let mut d = sol.x.rows(0, n).into_owned();
@@ -425,8 +413,7 @@ pub fn refine<P: Problem + ?Sized>(
             } else {
                 0.0
             };
-            let lag_grad = &g + jac.transpose() * DVector::from_column_slice(&lambda);
-            last_step = Some((d, lag_grad));
+            last_step = Some((d, g.clone(), jac.clone()));
             s = trial;
             f = ft;
             c = ct;
@@ -465,6 +452,78 @@ pub fn refine<P: Problem + ?Sized>(
     })
 }
 
+/// Least-squares KKT multipliers at s over the ε-active set (constraints with cᵢ ≥ −`ctol`,
+/// bounds within `BOUND_ACTIVE` of s): (λ, ν_l, ν_u) ≥ 0 minimising ½‖g + Jᵀλ − ν_l + ν_u‖²,
+/// a bound-constrained QP solved by Clarabel. Returns λ (0 outside the set), the residual and
+/// the QP status.
+#[allow(clippy::too_many_arguments)]
+fn kkt_multipliers(
+    g: &DVector<f64>,
+    jac: &DMatrix<f64>,
+    c: &[f64],
+    s: &[f64],
+    (lo, hi): (&[f64], &[f64]),
+    feasibility: f64,
+    ctol: f64,
+) -> Result<(Vec<f64>, KktResidual, QpStatus), OptimError> {
+    let (n, m) = (g.len(), c.len());
+    let cons: Vec<usize> = (0..m).filter(|&i| c[i] >= -ctol).collect();
+    let lower: Vec<usize> = (0..n).filter(|&j| s[j] - lo[j] <= BOUND_ACTIVE).collect();
+    let upper: Vec<usize> = (0..n).filter(|&j| hi[j] - s[j] <= BOUND_ACTIVE).collect();
+    let k = cons.len() + lower.len() + upper.len();
+    // Stationarity residual M y + g with y = (λ_active, ν_l, ν_u).
+    let mut mat = DMatrix::zeros(n, k);
+    for (col, &i) in cons.iter().enumerate() {
+        mat.view_mut((0, col), (n, 1))
+            .copy_from(&jac.row(i).transpose());
+    }
+    for (r, &j) in lower.iter().enumerate() {
+        mat[(j, cons.len() + r)] = -1.0;
+    }
+    for (r, &j) in upper.iter().enumerate() {
+        mat[(j, cons.len() + lower.len() + r)] = 1.0;
+    }
+    let (y, status) = if k == 0 {
+        (DVector::zeros(0), QpStatus::Solved)
+    } else {
+        let p = mat.transpose() * &mat;
+        let q = mat.transpose() * g;
+        let bounds = (DVector::zeros(k), DVector::from_element(k, f64::INFINITY));
+        let sol = solve_qp(&Qp::new(p, q).with_bounds(bounds.0, bounds.1))?;
+        let y = if sol.is_solved() {
+            sol.x.map(|v| v.max(0.0))
+        } else {
+            DVector::zeros(k)
+        };
+        (y, sol.status)
+    };
+    let stationarity = (&mat * &y + g).amax();
+    let mut lambda = vec![0.0; m];
+    let mut complementarity = 0.0_f64;
+    for (col, &i) in cons.iter().enumerate() {
+        lambda[i] = y[col];
+        complementarity = complementarity.max((y[col] * c[i]).abs());
+    }
+    for (r, &j) in lower.iter().enumerate() {
+        complementarity = complementarity.max(y[cons.len() + r] * (s[j] - lo[j]));
+    }
+    for (r, &j) in upper.iter().enumerate() {
+        complementarity = complementarity.max(y[cons.len() + lower.len() + r] * (hi[j] - s[j]));
+    }
+    Ok((
+        lambda,
+        KktResidual {
+            stationarity,
+            feasibility,
+            complementarity,
+        },
+        status,
+    ))
+}
+
+/// Distance (scaled units) within which a bound counts as active for the KKT multipliers.
+const BOUND_ACTIVE: f64 = 1e-8;
+
 /// Evaluates the step `d` from `s` (projected onto the box): (trial, f, c).
 fn try_step<P: Problem + ?Sized>(
     ev: &mut Evaluator<'_, P>,
@@ -488,6 +547,9 @@ struct StepData<'a> {
     lo: &'a [f64],
     hi: &'a [f64],
     delta: f64,
+    /// Right-hand side of the linearised constraints: the current violation v when feasible
+    /// within tolerance (so the step may keep, never raise, it), else 0.
+    target: f64,
 }
 
 impl StepData<'_> {
@@ -516,7 +578,7 @@ impl StepData<'_> {
         for (r, &i) in active.iter().enumerate() {
             a.view_mut((r, 0), (1, n)).copy_from(&self.jac.row(i));
             a[(r, n + r)] = -1.0;
-            b[r] = -self.c[i] - shift[i];
+            b[r] = self.target - self.c[i] - shift[i];
         }
         let mut lower = DVector::zeros(nv);
         let mut upper = DVector::from_element(nv, f64::INFINITY);
