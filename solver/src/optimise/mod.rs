@@ -7,15 +7,15 @@
 //!
 //! given as a [`Problem`] (objective and constraints from one evaluation) over a [`Space`] of
 //! named, bounded [`Variable`]s, each linearly or logarithmically scaled; every search happens
-//! in the scaled coordinates s ∈ [0, 1] (see [`space`]).
+//! in the scaled coordinates s ∈ [0, 1] (see [`space`](mod@space)).
 //!
-//! - [`pattern_search`]: GPS 2N pattern search (MATLAB's `patternsearch`), constraints by an
+//! - [`pattern_search()`]: GPS 2N pattern search (MATLAB's `patternsearch`), constraints by an
 //!   augmented Lagrangian;
-//! - [`nelder_mead`]: Nelder–Mead simplex (MATLAB's `fminsearch`), same constraint handling;
-//! - [`refine`]: trust-region SQP steps solved by Clarabel, around a pattern-search optimum,
+//! - [`nelder_mead()`]: Nelder–Mead simplex (MATLAB's `fminsearch`), same constraint handling;
+//! - [`refine()`]: trust-region SQP steps solved by Clarabel, around a pattern-search optimum,
 //!   never returning a worse or less feasible point;
-//! - [`least_squares`]: bounded Levenberg–Marquardt with Clarabel QP steps;
-//! - [`solve_qp`]: the plain "solve this QP with Clarabel" helper.
+//! - [`least_squares()`]: bounded Levenberg–Marquardt with Clarabel QP steps;
+//! - [`solve_qp()`]: the plain "solve this QP with Clarabel" helper.
 //!
 //! Non-finite objective or constraint values are read as +∞ (infeasible), never propagated.
 //! Bad input is an [`OptimError`]; how a run ended is a status in its result.

@@ -88,6 +88,16 @@ impl<'a, P: Problem + ?Sized> Evaluator<'a, P> {
     /// constraints are then in [`Self::constraints`].
     pub(crate) fn eval(&mut self, s: &[f64]) -> f64 {
         self.space.to_physical(s, &mut self.x);
+        self.eval_here()
+    }
+
+    /// Evaluates at the physical point `x` exactly (no round trip through scaled coordinates).
+    pub(crate) fn eval_physical(&mut self, x: &[f64]) -> f64 {
+        self.x.copy_from_slice(x);
+        self.eval_here()
+    }
+
+    fn eval_here(&mut self) -> f64 {
         self.evals += 1;
         let f = self.problem.evaluate(&self.x, &mut self.c);
         for ci in &mut self.c {

@@ -266,7 +266,8 @@ pub fn refine<P: Problem + ?Sized>(
     let mut s = vec![0.0; n];
     space.to_scaled(x0, &mut s);
     space.project(&mut s);
-    let mut f = ev.eval(&s);
+    // The start is evaluated exactly as given, so "never worse than the start" is exact.
+    let mut f = ev.eval_physical(x0);
     let mut c = ev.constraints().to_vec();
     let mut v = max_violation(&c);
 
@@ -434,8 +435,10 @@ pub fn refine<P: Problem + ?Sized>(
         }
     };
 
-    let mut x = vec![0.0; n];
-    space.to_physical(&s, &mut x);
+    let mut x = x0.to_vec();
+    if accepted > 0 {
+        space.to_physical(&s, &mut x);
+    }
     Ok(RefineResult {
         x,
         f,

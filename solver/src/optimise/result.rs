@@ -49,8 +49,8 @@ pub struct TraceEntry {
     pub max_violation: f64,
 }
 
-/// Outcome of [`pattern_search`](super::pattern_search) or
-/// [`nelder_mead`](super::nelder_mead).
+/// Outcome of [`pattern_search`](super::pattern_search()) or
+/// [`nelder_mead`](super::nelder_mead()).
 #[derive(Debug, Clone, PartialEq)]
 pub struct OptimResult {
     /// The point returned, in physical coordinates.
