@@ -196,7 +196,7 @@ impl HeatMap {
                 self.y.len()
             )));
         }
-        check_values("values", "value", &self.values, Scale::Linear)?;
+        check_values("heat map", "cell", &self.values, Scale::Linear)?;
         if let Some(r) = self.colour_range {
             check_range("colour", r, Scale::Linear)?;
         }
@@ -206,7 +206,7 @@ impl HeatMap {
             check_values(&what, "y", &[p.y], self.y_scale)?;
         }
         let levels: Vec<f64> = self.contours.iter().map(|c| c.level).collect();
-        check_values("contour", "value", &levels, Scale::Linear)
+        check_values("contour", "level", &levels, Scale::Linear)
     }
 
     /// Renders the heat map as an SVG document.
@@ -216,6 +216,8 @@ impl HeatMap {
         let y_edges = edges(&self.y, self.y_scale);
         let (x_lo, x_hi) = (x_edges[0], x_edges[x_edges.len() - 1]);
         let (y_lo, y_hi) = (y_edges[0], y_edges[y_edges.len() - 1]);
+        check_range("x", (x_lo, x_hi), self.x_scale)?;
+        check_range("y", (y_lo, y_hi), self.y_scale)?;
         let x_ticks = axis::ticks(self.x_scale, x_lo, x_hi, 8);
         let y_ticks = axis::ticks(self.y_scale, y_lo, y_hi, 7);
 
@@ -233,6 +235,7 @@ impl HeatMap {
                 (lo, hi)
             }
         });
+        check_range("colour", (v_lo, v_hi), Scale::Linear)?;
         let bar_ticks = axis::linear_ticks(v_lo, v_hi, 6);
         let bar_label_width = bar_ticks
             .ticks
@@ -295,25 +298,20 @@ impl HeatMap {
         let cy: Vec<f64> = self.y.iter().map(|&v| y.map(v)).collect();
         let mut occupied = Vec::new();
         for c in &self.contours {
-            let segments = super::contour::segments(&cx, &cy, &self.values, c.level);
             let mut d = String::new();
-            for (a, b) in &segments {
-                d.push_str(&format!(
-                    "M{} {}L{} {}",
-                    num(a.0),
-                    num(a.1),
-                    num(b.0),
-                    num(b.1)
-                ));
-                occupied.push(*a);
-                occupied.push(*b);
+            for line in super::contour::polylines(&cx, &cy, &self.values, c.level) {
+                for (k, p) in line.iter().enumerate() {
+                    d.push(if k == 0 { 'M' } else { 'L' });
+                    d.push_str(&format!("{} {}", num(p.0), num(p.1)));
+                }
+                occupied.extend(line);
             }
             let dasharray = c
                 .dash
                 .dasharray(1.8)
                 .map_or(String::new(), |d| format!(" stroke-dasharray=\"{d}\""));
             svg.raw(&format!(
-                "<path class=\"contour\" data-level=\"{}\" d=\"{d}\" fill=\"none\" stroke=\"#000000\" stroke-width=\"1.8\" stroke-linecap=\"round\"{dasharray}/>",
+                "<path class=\"contour\" data-level=\"{}\" d=\"{d}\" fill=\"none\" stroke=\"#000000\" stroke-width=\"1.8\" stroke-linejoin=\"round\"{dasharray}/>",
                 c.level
             ));
         }

@@ -56,9 +56,9 @@ pub enum FigureError {
     /// A NaN or infinite value.
     #[error("{what}: {axis} value at index {index} is not finite ({value})")]
     NonFinite {
-        /// The series (`series 'name'`), or `reference line`, `grid`, `values`.
+        /// The series (`series 'name'`), or `reference line`, `x grid`, `heat map`, `contour`.
         what: String,
-        /// `x`, `y` or `value`.
+        /// `x`, `y`, `cell` (a heat-map value) or `level` (a contour level).
         axis: &'static str,
         /// 0-based index.
         index: usize,
@@ -77,7 +77,8 @@ pub enum FigureError {
         /// The value.
         value: f64,
     },
-    /// An axis range that is empty, reversed, not finite, or not positive on a log axis.
+    /// An axis range that is empty, reversed, not finite (or too wide to subtract), or not
+    /// positive on a log axis.
     #[error("{axis} range [{lo}, {hi}] is not a valid range for its scale")]
     BadRange {
         /// `x`, `y` or `colour`.
@@ -163,7 +164,7 @@ fn check_values(
 }
 
 fn check_range(axis: &'static str, (lo, hi): (f64, f64), scale: Scale) -> Result<(), FigureError> {
-    let ok = lo.is_finite() && hi.is_finite() && lo < hi && (scale == Scale::Linear || lo > 0.0);
+    let ok = (hi - lo).is_finite() && lo < hi && (scale == Scale::Linear || lo > 0.0);
     if ok {
         Ok(())
     } else {

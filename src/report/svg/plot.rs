@@ -49,6 +49,19 @@ impl Series {
         }
     }
 
+    /// A line of one signal of a time history against t, named `name` (e.g. the case, when
+    /// several cases' histories go into one plot).
+    pub fn from_history(
+        name: impl Into<String>,
+        history: &TimeHistory,
+        signal: &str,
+    ) -> Result<Self, FigureError> {
+        let values = history
+            .signal(signal)
+            .ok_or_else(|| unknown_signal(history, signal))?;
+        Ok(Series::line(name, history.t().to_vec(), values.to_vec()))
+    }
+
     /// Sets the colour (otherwise the next in the palette).
     pub fn colour(mut self, colour: Colour) -> Self {
         self.style.colour = Some(colour);
@@ -151,15 +164,9 @@ impl Plot {
     /// named after it.
     pub fn from_history(history: &TimeHistory, signals: &[&str]) -> Result<Self, FigureError> {
         let mut plot = Plot::new().x_label("t (s)");
-        let names: Vec<&str> = history.signals().iter().map(|(n, _)| n.as_str()).collect();
         for name in signals {
-            let values = history.signal(name).ok_or_else(|| {
-                FigureError::UnknownSignal(crate::params_io::unknown_name_message(
-                    "signal", name, &names,
-                ))
-            })?;
             plot.series
-                .push(Series::line(*name, history.t().to_vec(), values.to_vec()));
+                .push(Series::from_history(*name, history, name)?);
         }
         Ok(plot)
     }
@@ -358,6 +365,9 @@ impl Plot {
             let (lo, hi) = self.data_range(false);
             axis::pad_range(self.y_scale, lo, hi, 0.06)
         });
+        // Auto ranges of extreme data can overflow (e.g. ±1.7e308).
+        check_range("x", x_range, self.x_scale)?;
+        check_range("y", y_range, self.y_scale)?;
         let x_ticks = axis::ticks(self.x_scale, x_range.0, x_range.1, 8);
         let y_ticks = axis::ticks(self.y_scale, y_range.0, y_range.1, 7);
 
@@ -515,6 +525,13 @@ impl Plot {
             }
         }
     }
+}
+
+fn unknown_signal(history: &TimeHistory, signal: &str) -> FigureError {
+    let names: Vec<&str> = history.signals().iter().map(|(n, _)| n.as_str()).collect();
+    FigureError::UnknownSignal(crate::params_io::unknown_name_message(
+        "signal", signal, &names,
+    ))
 }
 
 /// A series' style with every choice made.
