@@ -12,8 +12,9 @@
 //! ```
 //!
 //! If the top level holds a table named `params` (`[params]` in TOML, `"params": {…}` in JSON),
-//! only that table is read and every other top-level key is ignored, so a file written by a
-//! calibration can carry its provenance and residuals beside the values.
+//! only that table is read and the other top-level keys are ignored, so a file written by a
+//! calibration can carry its provenance and residuals beside the values; a known parameter name
+//! among those other keys is an error rather than silently ignored.
 //!
 //! This module knows no model: every function takes the list of known parameter names, and a
 //! name outside it is an error that suggests the nearest known names. The nearness is the
@@ -179,6 +180,17 @@ pub enum ParamsError {
         /// Where the first occurrence is.
         first: Location,
     },
+    /// A parameter name at the top level of a file whose parameters are in a `params` table
+    /// (it would be ignored).
+    #[error(
+        "{location}: parameter '{name}' is outside the params table, where it would be ignored"
+    )]
+    OutsideParams {
+        /// Where the name is.
+        location: Location,
+        /// The parameter.
+        name: String,
+    },
     /// A `--set` argument that is not `NAME=VALUE` with a number.
     #[error("malformed --set '{arg}': {problem}")]
     MalformedSet {
@@ -225,10 +237,19 @@ pub fn parse_str<K: AsRef<str>>(
     known: &[K],
 ) -> Result<ParamList, ParamsError> {
     let file = SourceText { text, path };
-    let entries = match format {
+    let Entries { entries, outside } = match format {
         Format::Toml => toml_entries(&file)?,
         Format::Json => json_entries(&file)?,
     };
+    if let Some((name, offset)) = outside
+        .into_iter()
+        .find(|(n, _)| known.iter().any(|k| k.as_ref() == n))
+    {
+        return Err(ParamsError::OutsideParams {
+            location: file.location(offset),
+            name,
+        });
+    }
     let mut out: ParamList = Vec::with_capacity(entries.len());
     let mut first_offsets: Vec<usize> = Vec::with_capacity(entries.len());
     for entry in entries {
@@ -532,6 +553,13 @@ enum RawValue {
     Other(String),
 }
 
+/// A file's parameter entries, and in `params`-table mode the other top-level keys (name,
+/// byte offset), which must not be parameter names.
+struct Entries {
+    entries: Vec<Entry>,
+    outside: Vec<(String, usize)>,
+}
+
 /// One `name = value` entry of a file, with byte offsets of its key and value.
 struct Entry {
     name: String,
@@ -547,18 +575,26 @@ fn one_line(message: &str) -> String {
 
 const PARAMS_TABLE: &str = "params";
 
-fn toml_entries(file: &SourceText<'_>) -> Result<Vec<Entry>, ParamsError> {
+fn toml_entries(file: &SourceText<'_>) -> Result<Entries, ParamsError> {
     let root = DeTable::parse(file.text).map_err(|e| {
         let offset = e.span().map_or(0, |s| s.start);
         toml_duplicate(file, e.span().unwrap_or(0..0), e.message())
             .unwrap_or_else(|| file.malformed(Format::Toml, offset, one_line(e.message())))
     })?;
     let root = root.get_ref();
-    let table = root
+    let params = root
         .iter()
         .find(|(k, _)| k.get_ref() == PARAMS_TABLE)
-        .and_then(|(_, v)| v.get_ref().as_table())
-        .unwrap_or(root);
+        .and_then(|(_, v)| v.get_ref().as_table());
+    let outside = match params {
+        Some(_) => root
+            .keys()
+            .filter(|k| k.get_ref() != PARAMS_TABLE)
+            .map(|k| (k.get_ref().to_string(), k.span().start))
+            .collect(),
+        None => Vec::new(),
+    };
+    let table = params.unwrap_or(root);
     let mut entries: Vec<Entry> = table
         .iter()
         .map(|(key, value)| Entry {
@@ -581,7 +617,7 @@ fn toml_entries(file: &SourceText<'_>) -> Result<Vec<Entry>, ParamsError> {
         .collect();
     // The parser's map is sorted by name; the user wants file order.
     entries.sort_by_key(|e| e.key_offset);
-    Ok(entries)
+    Ok(Entries { entries, outside })
 }
 
 /// The TOML parser reports a duplicate key as a syntax error at the second occurrence; turn it
@@ -616,7 +652,7 @@ fn toml_duplicate(
     })
 }
 
-fn json_entries(file: &SourceText<'_>) -> Result<Vec<Entry>, ParamsError> {
+fn json_entries(file: &SourceText<'_>) -> Result<Entries, ParamsError> {
     // serde_json checks the syntax and gives its position; `IgnoredAny` does not convert numbers,
     // so an out-of-range number like 1e400 reaches our own check as "not finite".
     serde_json::from_str::<IgnoredAny>(file.text).map_err(|e| {
@@ -642,17 +678,22 @@ fn json_entries(file: &SourceText<'_>) -> Result<Vec<Entry>, ParamsError> {
         });
     };
     let params = root.iter().find(|e| e.key == PARAMS_TABLE && e.is_object);
-    let members = match params {
+    let (members, outside) = match params {
         Some(p) => {
             let mut inner = JsonScanner {
                 bytes: file.text.as_bytes(),
                 pos: p.value_start,
             };
-            inner.object().unwrap_or_default()
+            let outside = root
+                .iter()
+                .filter(|m| m.key != PARAMS_TABLE)
+                .map(|m| (m.key.clone(), m.key_start))
+                .collect();
+            (inner.object().unwrap_or_default(), outside)
         }
-        None => root,
+        None => (root, Vec::new()),
     };
-    Ok(members
+    let entries = members
         .into_iter()
         .map(|m| {
             let raw = &file.text[m.value_start..m.value_end];
@@ -668,7 +709,8 @@ fn json_entries(file: &SourceText<'_>) -> Result<Vec<Entry>, ParamsError> {
                 value,
             }
         })
-        .collect())
+        .collect();
+    Ok(Entries { entries, outside })
 }
 
 /// The kind of a JSON value from its first byte, with an article.

@@ -443,3 +443,20 @@ fn every_message_is_one_line() {
         assert!(!err.to_string().contains('\n'), "{err}");
     }
 }
+
+#[test]
+fn parameter_outside_the_params_table() {
+    // `k = 1` before `[params]` would be ignored: an error at its key, line 1 column 1.
+    let err = toml("k = 1\n[params]\nc = 2\n").unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "gear.toml:1:1: parameter 'k' is outside the params table, where it would be ignored"
+    );
+    // In JSON the key "b" after the params object starts at column 22.
+    let err = json(r#"{"params": {"c": 2}, "b": 1}"#).unwrap_err();
+    assert!(
+        matches!(&err, ParamsError::OutsideParams { location, name }
+            if *location == at("gear.json", 1, 22) && name == "b"),
+        "{err:?}"
+    );
+}
