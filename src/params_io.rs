@@ -23,6 +23,20 @@
 //!
 //! Every error is one [`ParamsError`], whose `Display` is a single line that names the offending
 //! item and, for files, its `path:line:column` (1-based, columns counted in characters).
+//!
+//! ```
+//! use std::path::Path;
+//! use shimmy::params_io::{Format, apply_overrides, parse_sets, parse_str};
+//!
+//! let known = ["sigma", "k", "c"];
+//! let mut params = parse_str("sigma = 0.3732\nk = 1.85e5\n", Format::Toml, Path::new("gear.toml"), &known)?;
+//! apply_overrides(&mut params, &parse_sets(&["k=2e5"], &known)?);
+//! assert_eq!(params, [("sigma".to_string(), 0.3732), ("k".to_string(), 2e5)]);
+//!
+//! let err = parse_str("sigm = 0.3", Format::Toml, Path::new("gear.toml"), &known).unwrap_err();
+//! assert_eq!(err.to_string(), "gear.toml:1:1: unknown parameter 'sigm' (expected one of: sigma, k, c)");
+//! # Ok::<(), shimmy::params_io::ParamsError>(())
+//! ```
 
 use std::fmt;
 use std::path::{Path, PathBuf};

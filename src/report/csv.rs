@@ -74,7 +74,7 @@ pub fn write_file(history: &TimeHistory, path: &Path) -> Result<(), CsvError> {
     write(history, io::BufWriter::new(file)).map_err(io_err)
 }
 
-/// Parses CSV text as written by [`write`]: a header whose first column is `t`, then rows of
+/// Parses CSV text as written by [`write()`]: a header whose first column is `t`, then rows of
 /// numbers (blank lines at the end are ignored).
 pub fn parse(text: &str) -> Result<TimeHistory, CsvError> {
     let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));

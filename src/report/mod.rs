@@ -9,6 +9,25 @@
 //!   two parameters with contour lines (stability maps);
 //! - [`table`]: terminal tables comparing our results with the paper's (its Tables 2 and 3) and
 //!   a generic two-column comparison for other reported numbers.
+//!
+//! ```
+//! use shimmy::report::{TimeHistory, csv, svg::{Plot, Series}};
+//!
+//! let t: Vec<f64> = (0..=500).map(|i| i as f64 * 1e-3).collect();
+//! let psi: Vec<f64> = t.iter().map(|t| 0.015 * (-20.0 * t).exp() * (60.0 * t).sin()).collect();
+//! let history = TimeHistory::new(t)?.with("psi", psi)?;
+//! let text = csv::to_string(&history);
+//! assert!(text.starts_with("t,psi\n0,0\n"));
+//! let figure = Plot::new()
+//!     .title("Torsional yaw")
+//!     .x_label("t (s)")
+//!     .y_label("ψ (rad)")
+//!     .series(Series::from_history("default", &history, "psi")?)
+//!     .band(-0.0015, 0.0015, "±10 % of ψ*_peak")
+//!     .to_svg()?;
+//! assert!(figure.contains("class=\"band\""));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod csv;
 mod history;

@@ -9,6 +9,20 @@
 //! A missing value (the paper does not report it, or it does not apply) is printed `–`, and so
 //! is any difference that needs it. Paper values are printed in their shortest form, so as the
 //! paper printed them (give them as the paper's literals, e.g. `0.0125`).
+//!
+//! ```
+//! use shimmy::report::table::{CaseRow, CaseTable, Device, Pair};
+//!
+//! let table = CaseTable::new("Table 2: optimisation results").row(CaseRow {
+//!     psi_peak: Pair::new(0.01251, 0.0125),
+//!     t_settle: Pair::new(0.1044, 0.105),
+//!     improvement: Pair::new(16.6, 16.67),
+//!     device: Device::spring_damper(1.11e5, 1.44e4),
+//!     ..CaseRow::new("S1")
+//! });
+//! println!("{table}");
+//! assert!(table.render().contains("−0.6")); // Δt = 0.1044 − 0.105 s = −0.6 ms
+//! ```
 
 use std::fmt;
 
