@@ -484,3 +484,15 @@ fn write_svg_to_a_file() {
         .unwrap_err();
     assert!(matches!(err, FigureError::Io { .. }), "{err:?}");
 }
+
+#[test]
+fn a_legend_that_leaves_no_room_is_an_error() {
+    let long = "a legend label far too long to leave any room for the data in a small figure";
+    let err = Plot::new()
+        .series(Series::line(long, vec![0.0, 1.0], vec![0.0, 1.0]))
+        .legend(LegendPosition::Outside)
+        .size(400.0, 300.0)
+        .to_svg()
+        .unwrap_err();
+    assert!(matches!(err, FigureError::BadSize { .. }), "{err:?}");
+}

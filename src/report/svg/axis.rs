@@ -3,8 +3,8 @@
 //! Linear ticks are multiples of a "nice" step 1, 2, 2.5 or 5 × 10ⁿ chosen so that about five to
 //! eight ticks fall in the range. When the ticks' magnitude is 10⁵ or more, or below 10⁻³, the
 //! labels are scaled by a common factor shown once as `×10ⁿ` at the end of the axis. Log ticks
-//! are the decades, labelled `10ⁿ`, with unlabelled minor ticks at 2…9 × 10ⁿ; a range under one
-//! decade gets linear ticks placed on the log scale.
+//! are the decades, labelled `10ⁿ`, with unlabelled minor ticks at 2…9 × 10ⁿ; a range holding
+//! fewer than two decades is labelled at 1, 2, 5 × 10ⁿ (or every m × 10ⁿ) in plain numbers.
 
 /// An axis scale.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -174,10 +174,7 @@ pub(crate) fn log_ticks(lo: f64, hi: f64) -> Ticks {
     let first = (a - 1e-9).ceil() as i32;
     let last = (b + 1e-9).floor() as i32;
     if last - first < 1 {
-        // Fewer than two decade ticks in view: linear ticks, which the log map places.
-        let mut ticks = linear_ticks(lo, hi, 5);
-        ticks.ticks.retain(|t| t.value > 0.0);
-        return ticks;
+        return short_log_ticks(lo, hi);
     }
     let decades = last - first;
     let label_every = if decades > 8 { 2 } else { 1 };
@@ -202,6 +199,37 @@ pub(crate) fn log_ticks(lo: f64, hi: f64) -> Ticks {
             }
         }
     }
+    Ticks {
+        ticks,
+        factor: None,
+    }
+}
+
+/// Log ticks for a range with fewer than two decade ticks: labels at 1, 2, 5 × 10ⁿ (at every
+/// m × 10ⁿ if that gives fewer than three), unlabelled minor ticks at the other m × 10ⁿ.
+fn short_log_ticks(lo: f64, hi: f64) -> Ticks {
+    let inside = |v: f64| v >= lo * (1.0 - 1e-9) && v <= hi * (1.0 + 1e-9);
+    let candidates: Vec<(f64, i32, u32)> = ((lo.log10().floor() as i32)
+        ..=(hi.log10().ceil() as i32))
+        .flat_map(|d| (1..=9).map(move |m| (f64::from(m) * 10f64.powi(d), d, m)))
+        .filter(|&(v, _, _)| inside(v))
+        .collect();
+    let coarse = candidates
+        .iter()
+        .filter(|c| matches!(c.2, 1 | 2 | 5))
+        .count()
+        >= 3;
+    let ticks = candidates
+        .into_iter()
+        .map(|(value, d, m)| {
+            let labelled = !coarse || matches!(m, 1 | 2 | 5);
+            let decimals = (-d).max(0) as usize;
+            Tick {
+                value,
+                label: labelled.then(|| format!("{value:.decimals$}")),
+            }
+        })
+        .collect();
     Ticks {
         ticks,
         factor: None,
@@ -255,6 +283,19 @@ mod tests {
         assert_eq!(labels(&t), ["10⁴", "10⁵", "10⁶", "10⁷"]);
         // 8 minor ticks in each of the three decades.
         assert_eq!(t.ticks.iter().filter(|t| t.label.is_none()).count(), 24);
+    }
+
+    #[test]
+    fn short_log_range() {
+        // 1900 … 19000: labels at 2000, 5000, 10000; in all 2000 … 9000 and 10000, 9 ticks.
+        let t = log_ticks(1900.0, 19000.0);
+        assert_eq!(labels(&t), ["2000", "5000", "10000"]);
+        assert_eq!(t.ticks.len(), 9);
+        // 0.3 … 0.8: too few of 1, 2, 5 × 10ⁿ, so every tenth is labelled.
+        assert_eq!(
+            labels(&log_ticks(0.3, 0.8)),
+            ["0.3", "0.4", "0.5", "0.6", "0.7", "0.8"]
+        );
     }
 
     #[test]

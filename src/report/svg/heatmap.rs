@@ -6,7 +6,7 @@ use super::axis::{self, Axis, Scale};
 use super::canvas::{Anchor, Svg, num, text_width};
 use super::frame::{self, LegendEntry, LegendPosition, TICK_FONT};
 use super::style::{Colour, ColourMap, Dash, Marker};
-use super::{FigureError, check_range, check_size, check_values, write_file};
+use super::{FigureError, MIN_AREA, check_range, check_size, check_values, write_file};
 
 /// A contour line at a level, with an optional legend label.
 #[derive(Debug, Clone, PartialEq)]
@@ -259,6 +259,10 @@ impl HeatMap {
         };
         let (width, height) = self.size;
         let area = frame::layout(width, height, &labels, &y_ticks, right_extra);
+        // Long labels or a wide legend can leave too little room for the data.
+        if area.width() < MIN_AREA || area.height() < MIN_AREA {
+            return Err(FigureError::BadSize { width, height });
+        }
         let x = Axis {
             scale: self.x_scale,
             lo: x_lo,

@@ -88,8 +88,9 @@ pub enum FigureError {
         /// Upper end.
         hi: f64,
     },
-    /// A figure too small to hold its labels.
-    #[error("figure size {width} × {height} px is too small (at least 200 × 150)")]
+    /// A figure too small to hold its labels (at least 200 × 150 px, and a plot area of at least
+    /// 60 × 60 px once the labels, legend and colour bar have their room).
+    #[error("figure size {width} × {height} px is too small for its labels and data")]
     BadSize {
         /// Width, px.
         width: f64,
@@ -115,6 +116,9 @@ pub enum FigureError {
 fn title_suffix(title: &Option<String>) -> String {
     title.as_ref().map_or(String::new(), |t| format!(" '{t}'"))
 }
+
+/// Minimum plot-area width and height, px.
+const MIN_AREA: f64 = 60.0;
 
 /// Minimum figure size, px.
 const MIN_SIZE: (f64, f64) = (200.0, 150.0);

@@ -6,7 +6,7 @@ use super::axis::{self, Axis, Scale};
 use super::canvas::{Svg, num};
 use super::frame::{self, Area, LegendEntry, LegendPosition};
 use super::style::{Colour, Dash, Marker, SeriesStyle};
-use super::{FigureError, check_range, check_size, check_values, write_file};
+use super::{FigureError, MIN_AREA, check_range, check_size, check_values, write_file};
 use crate::report::TimeHistory;
 
 /// A named sequence of points.
@@ -387,6 +387,10 @@ impl Plot {
         };
         let (width, height) = self.size;
         let area = frame::layout(width, height, &labels, &y_ticks, right_extra);
+        // Long labels or a wide legend can leave too little room for the data.
+        if area.width() < MIN_AREA || area.height() < MIN_AREA {
+            return Err(FigureError::BadSize { width, height });
+        }
         let x = Axis {
             scale: self.x_scale,
             lo: x_range.0,
