@@ -56,9 +56,9 @@ pub enum FigureError {
     /// A NaN or infinite value.
     #[error("{what}: {axis} value at index {index} is not finite ({value})")]
     NonFinite {
-        /// The series (`series 'name'`), or `reference line`, `grid`, `values`.
+        /// The series (`series 'name'`), or `reference line`, `x grid`, `heat map`, `contour`.
         what: String,
-        /// `x`, `y` or `value`.
+        /// `x`, `y`, `cell` (a heat-map value) or `level` (a contour level).
         axis: &'static str,
         /// 0-based index.
         index: usize,
@@ -77,7 +77,8 @@ pub enum FigureError {
         /// The value.
         value: f64,
     },
-    /// An axis range that is empty, reversed, not finite, or not positive on a log axis.
+    /// An axis range that is empty, reversed, not finite (or too wide to subtract), or not
+    /// positive on a log axis.
     #[error("{axis} range [{lo}, {hi}] is not a valid range for its scale")]
     BadRange {
         /// `x`, `y` or `colour`.
@@ -87,8 +88,9 @@ pub enum FigureError {
         /// Upper end.
         hi: f64,
     },
-    /// A figure too small to hold its labels.
-    #[error("figure size {width} × {height} px is too small (at least 200 × 150)")]
+    /// A figure too small to hold its labels (at least 200 × 150 px, and a plot area of at least
+    /// 60 × 60 px once the labels, legend and colour bar have their room).
+    #[error("figure size {width} × {height} px is too small for its labels and data")]
     BadSize {
         /// Width, px.
         width: f64,
@@ -114,6 +116,9 @@ pub enum FigureError {
 fn title_suffix(title: &Option<String>) -> String {
     title.as_ref().map_or(String::new(), |t| format!(" '{t}'"))
 }
+
+/// Minimum plot-area width and height, px.
+const MIN_AREA: f64 = 60.0;
 
 /// Minimum figure size, px.
 const MIN_SIZE: (f64, f64) = (200.0, 150.0);
@@ -163,7 +168,7 @@ fn check_values(
 }
 
 fn check_range(axis: &'static str, (lo, hi): (f64, f64), scale: Scale) -> Result<(), FigureError> {
-    let ok = lo.is_finite() && hi.is_finite() && lo < hi && (scale == Scale::Linear || lo > 0.0);
+    let ok = (hi - lo).is_finite() && lo < hi && (scale == Scale::Linear || lo > 0.0);
     if ok {
         Ok(())
     } else {
