@@ -6,6 +6,10 @@
 //! layouts, 9 for S2), and [`with_gear_model!`](crate::with_gear_model) runs the same generic
 //! code on whichever one it holds.
 
+use crate::gear::{
+    Fokker100Default, Fokker100DefaultParams, Fokker100S1, Fokker100S1Params, Fokker100S2,
+    Fokker100S2Params,
+};
 use crate::hand::{FokkerS1, FokkerS2, GearParams, Layout};
 use solver::StateNames;
 
@@ -26,6 +30,12 @@ pub enum GearModel {
     HandS1(FokkerS1),
     /// Hand-written, S2 layout.
     HandS2(FokkerS2),
+    /// Generated, default layout.
+    GenDefault(Fokker100Default),
+    /// Generated, S1 layout.
+    GenS1(Fokker100S1),
+    /// Generated, S2 layout.
+    GenS2(Fokker100S2),
 }
 
 /// Runs `$body` with `$m` bound to the concrete model inside a [`GearModel`].
@@ -35,20 +45,38 @@ macro_rules! with_gear_model {
         match $model {
             $crate::fokker::GearModel::HandS1($m) => $body,
             $crate::fokker::GearModel::HandS2($m) => $body,
+            $crate::fokker::GearModel::GenDefault($m) => $body,
+            $crate::fokker::GearModel::GenS1($m) => $body,
+            $crate::fokker::GearModel::GenS2($m) => $body,
         }
     };
 }
 
 /// Builds the model of `layout` with parameters `p`; the error names the offending parameter.
 pub fn build(p: &GearParams, layout: Layout, backend: Backend) -> Result<GearModel, String> {
-    // The generated backend joins here once the specs compile; until then both run the hand
-    // model, which is why `backend` is not yet read.
-    let _ = backend;
-    match layout {
-        Layout::Default | Layout::S1 => FokkerS1::new(p).map(GearModel::HandS1),
-        Layout::S2 => FokkerS2::new(p).map(GearModel::HandS2),
+    match (backend, layout) {
+        (Backend::Hand, Layout::Default | Layout::S1) => FokkerS1::build(p).map(GearModel::HandS1),
+        (Backend::Hand, Layout::S2) => FokkerS2::build(p).map(GearModel::HandS2),
+        (Backend::Generated, Layout::Default) => {
+            Fokker100Default::build(p).map(GearModel::GenDefault)
+        }
+        (Backend::Generated, Layout::S1) => Fokker100S1::build(p).map(GearModel::GenS1),
+        (Backend::Generated, Layout::S2) => Fokker100S2::build(p).map(GearModel::GenS2),
     }
-    .map_err(|e| e.to_string())
+}
+
+/// The generated parameter struct `$ty` with every field copied from `GearParams` `$p`
+/// (both use MODEL.md's names, so a renamed field is a compile error here).
+macro_rules! generated_params {
+    ($ty:ident, $p:expr $(, $extra:ident)*) => {
+        $ty {
+            I_psi_tot: $p.I_psi_tot, m1: $p.m1, e: $p.e, s: $p.s, f_a: $p.f_a, f_a1: $p.f_a1,
+            I_phi: $p.I_phi, m_f: $p.m_f, I_yb: $p.I_yb, r: $p.r, C_Fa: $p.C_Fa,
+            C_Ma: $p.C_Ma, sigma: $p.sigma, a: $p.a, F_z0: $p.F_z0, c_psi: $p.c_psi,
+            c_phi: $p.c_phi, k_v: $p.k_v, k_psi: $p.k_psi, k_phi: $p.k_phi, tau1: $p.tau1,
+            zeta_n: $p.zeta_n, V: $p.V, k: $p.k, c: $p.c $(, $extra: $p.$extra)*
+        }
+    };
 }
 
 /// A concrete gear model that can be rebuilt from parameters (for sweeps over a parameter,
@@ -67,6 +95,25 @@ impl GearBuild for FokkerS1 {
 impl GearBuild for FokkerS2 {
     fn build(p: &GearParams) -> Result<Self, String> {
         FokkerS2::new(p).map_err(|e| e.to_string())
+    }
+}
+
+impl GearBuild for Fokker100Default {
+    fn build(p: &GearParams) -> Result<Self, String> {
+        Fokker100Default::new(generated_params!(Fokker100DefaultParams, p))
+            .map_err(|e| e.to_string())
+    }
+}
+
+impl GearBuild for Fokker100S1 {
+    fn build(p: &GearParams) -> Result<Self, String> {
+        Fokker100S1::new(generated_params!(Fokker100S1Params, p)).map_err(|e| e.to_string())
+    }
+}
+
+impl GearBuild for Fokker100S2 {
+    fn build(p: &GearParams) -> Result<Self, String> {
+        Fokker100S2::new(generated_params!(Fokker100S2Params, p, b)).map_err(|e| e.to_string())
     }
 }
 
