@@ -19,6 +19,29 @@
 //!
 //! Non-finite objective or constraint values are read as +∞ (infeasible), never propagated.
 //! Bad input is an [`OptimError`]; how a run ended is a status in its result.
+//!
+//! The intended pipeline for a device optimisation is [`pattern_search()`] (global-ish, robust
+//! to the kinks of a peak and the jumps of a settling time) followed by [`refine()`] (fast local
+//! convergence to a KKT point, never worse than its start):
+//!
+//! ```
+//! use solver::optimise::*;
+//!
+//! // min x + y  s.t.  x² + y² ≤ 2, on [−3, 3]²: the KKT point is (−1, −1).
+//! let mut problem = Constrained {
+//!     num_constraints: 1,
+//!     function: |x: &[f64], c: &mut [f64]| {
+//!         c[0] = x[0] * x[0] + x[1] * x[1] - 2.0;
+//!         x[0] + x[1]
+//!     },
+//! };
+//! let space = Space::new(vec![Variable::linear("x", -3.0, 3.0), Variable::linear("y", -3.0, 3.0)])?;
+//! let coarse = pattern_search(&mut problem, &space, &[0.5, 0.0], &PatternSearchSettings::default())?;
+//! let fine = refine(&mut problem, &space, &coarse.x, &RefineSettings::default())?;
+//! assert_eq!(fine.status, RefineStatus::Kkt);
+//! assert!((fine.x[0] + 1.0).abs() < 1e-6 && (fine.x[1] + 1.0).abs() < 1e-6);
+//! # Ok::<(), OptimError>(())
+//! ```
 
 mod auglag;
 mod error;

@@ -22,8 +22,9 @@
 //!
 //! So the returned point is never less feasible than the start, and never has a larger
 //! objective when the start is feasible. A rejected step shrinks Δ to half the step length;
-//! an accepted one with ratio actual/predicted reduction > 0.75 at the trust-region boundary
-//! doubles Δ (at most `max_radius`), one with ratio < 0.25 halves it.
+//! an accepted one with ratio actual/predicted reduction (of f when feasible, of v against
+//! its linearisation otherwise) > 0.75 at the trust-region boundary doubles Δ (at most
+//! `max_radius`), one with ratio < 0.25 halves it.
 //!
 //! If the trial point violates a constraint more than allowed, one second-order correction is
 //! tried: each linearised constraint is tightened by the linearisation error observed at the
@@ -287,7 +288,7 @@ pub fn refine<P: Problem + ?Sized>(
     let mut f0c = vec![0.0; 1 + m];
     let zero_shift = vec![0.0; m];
 
-    let status = 'outer: loop {
+    let status = loop {
         if !f.is_finite() {
             break RefineStatus::NonFiniteStart;
         }
@@ -408,9 +409,20 @@ pub fn refine<P: Problem + ?Sized>(
         }
         let step_len = d.amax();
         if ok {
-            let predicted = -(g.dot(&d) + 0.5 * (d.transpose() * h * &d)[(0, 0)]);
+            // Ratio of actual to predicted reduction: of the objective when feasible, of the
+            // violation (against its linearisation) when restoring feasibility.
+            let (actual, predicted) = if v <= ctol {
+                (
+                    f - ft,
+                    -(g.dot(&d) + 0.5 * (d.transpose() * h * &d)[(0, 0)]),
+                )
+            } else {
+                let jd = &jac * &d;
+                let linear = (0..m).fold(0.0_f64, |acc, i| acc.max(c[i] + jd[i]));
+                (v - vt, v - linear)
+            };
             let ratio = if predicted > 0.0 {
-                (f - ft) / predicted
+                actual / predicted
             } else {
                 0.0
             };
@@ -431,7 +443,7 @@ pub fn refine<P: Problem + ?Sized>(
             delta = 0.5 * step_len.min(delta);
         }
         if delta < settings.min_radius {
-            break 'outer RefineStatus::SmallTrustRegion;
+            break RefineStatus::SmallTrustRegion;
         }
     };
 
