@@ -183,3 +183,15 @@ fn bad_input_is_a_typed_error() {
     .unwrap_err();
     assert!(matches!(&e, OptimError::StartOutsideBounds { variable, .. } if variable == "a"));
 }
+
+#[test]
+fn non_finite_start_residuals_are_a_status() {
+    let mut res = ResidualFn {
+        num_residuals: 2,
+        function: |_: &[f64], r: &mut [f64]| r.fill(f64::NAN),
+    };
+    let sp = Space::new(vec![Variable::linear("p", 0.0, 1.0)]).unwrap();
+    let r = least_squares(&mut res, &sp, &[0.5], &LeastSquaresSettings::default()).unwrap();
+    assert_eq!(r.status, LeastSquaresStatus::NonFiniteStart);
+    assert_eq!(r.evaluations, 1);
+}

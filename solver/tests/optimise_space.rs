@@ -61,3 +61,37 @@ fn nan_constraints_count_as_violated() {
     // Reached to the mesh tolerance 1e-6 (scaled) = 2e-6 physical, on the start's lattice.
     assert!(r.x[0] < 4e-6 && r.x[1].abs() < 4e-6, "{:?}", r.x);
 }
+
+#[test]
+fn nowhere_finite_objective_is_not_converged() {
+    // Every evaluation fails: no admissible point exists, which must not read as convergence.
+    let sp = Space::new(vec![
+        Variable::linear("x", -1.0, 1.0),
+        Variable::linear("y", -1.0, 1.0),
+    ])
+    .unwrap();
+    let r = pattern_search(
+        &mut Objective(|_: &[f64]| f64::NAN),
+        &sp,
+        &[0.0, 0.0],
+        &PatternSearchSettings::default(),
+    )
+    .unwrap();
+    assert_eq!(r.status, Status::Infeasible);
+    let r = nelder_mead(
+        &mut Objective(|_: &[f64]| f64::NAN),
+        &sp,
+        &[0.0, 0.0],
+        &NelderMeadSettings::default(),
+    )
+    .unwrap();
+    assert_eq!(r.status, Status::Infeasible);
+    let r = refine(
+        &mut Objective(|_: &[f64]| f64::NAN),
+        &sp,
+        &[0.0, 0.0],
+        &RefineSettings::default(),
+    )
+    .unwrap();
+    assert_eq!(r.status, RefineStatus::NonFiniteStart);
+}

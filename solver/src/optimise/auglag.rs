@@ -288,7 +288,7 @@ pub(crate) fn finish<P: Problem + ?Sized>(
         c.clone_from(bc);
     }
     let viol = max_violation(&c);
-    let status = if viol > ctol || !f.is_finite() && !c.is_empty() {
+    let status = if viol > ctol || !f.is_finite() {
         Status::Infeasible
     } else {
         match stop {

@@ -26,8 +26,9 @@ pub enum Status {
     MaxIterations,
     /// The evaluation limit was reached (the point returned is feasible).
     MaxEvaluations,
-    /// The returned point violates a constraint by more than `constraint_tolerance`,
-    /// whatever stopped the run. Never reported as converged.
+    /// The returned point violates a constraint by more than `constraint_tolerance`, or no
+    /// point with a finite objective was found, whatever stopped the run. Never reported as
+    /// converged.
     Infeasible,
     /// The augmented-Lagrangian penalty reached `max_penalty` at a feasible point whose
     /// complementarity did not settle to `constraint_tolerance`.
