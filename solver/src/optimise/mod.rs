@@ -59,13 +59,13 @@ pub use auglag::AugLagSettings;
 pub use error::OptimError;
 pub use fd::FdSettings;
 pub use least_squares::{
-    LeastSquaresResult, LeastSquaresSettings, LeastSquaresStatus, ResidualFn, Residuals,
-    least_squares,
+    LeastSquaresBuilder, LeastSquaresResult, LeastSquaresSettings, LeastSquaresStatus, ResidualFn,
+    Residuals, least_squares,
 };
-pub use nelder_mead::{NelderMeadSettings, nelder_mead};
-pub use pattern::{PatternSearchSettings, PollMode, pattern_search};
+pub use nelder_mead::{NelderMeadBuilder, NelderMeadSettings, nelder_mead};
+pub use pattern::{PatternSearchBuilder, PatternSearchSettings, PollMode, pattern_search};
 pub use problem::{Constrained, Objective, Problem, max_violation};
 pub use qp::{Qp, QpSolution, QpStatus, solve_qp};
-pub use refine::{KktResidual, RefineResult, RefineSettings, RefineStatus, refine};
+pub use refine::{KktResidual, RefineBuilder, RefineResult, RefineSettings, RefineStatus, refine};
 pub use result::{OptimResult, Status, Tolerance, TraceEntry};
 pub use space::{Scale, Space, Variable};
