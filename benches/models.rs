@@ -1,0 +1,198 @@
+//! Generated versus hand-written Fokker 100 models, side by side in one group per task:
+//! `rhs` evaluation, building the state matrix from parameters, one full cost evaluation (the
+//! 0.5 s response and all its ψ metrics) with each integration method, and optimisations.
+//!
+//! Inputs are seeded (a fixed state drawn by ChaCha8 from seed 2024) and every model is built
+//! outside the timed closure unless building it is what is timed.
+//!
+//! Run: `cargo bench --bench models` (figures), `cargo bench --bench models -- --quick` (CI).
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use nalgebra::SVector;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use shimmy::device_opt::{self, DeviceOptSettings};
+use shimmy::experiment::Experiment;
+use shimmy::fokker::{Backend, GearBuild};
+use shimmy::gear::{Fokker100Default, Fokker100S1, Fokker100S2};
+use shimmy::hand::{FokkerS1, FokkerS2, GearParams, Layout};
+use shimmy::paper::Case;
+use shimmy::study;
+use solver::integrate::{Dp5Settings, Rk4Settings};
+use solver::metrics::{self, Method, ResponseSpec};
+use solver::{LinearModel, OdeModel, StateNames};
+use std::hint::black_box;
+
+/// The gear with a layout's reference device (default damper; the paper's S2 for S2).
+fn gear(layout: Layout) -> GearParams {
+    let case = if layout == Layout::S2 {
+        Case::S2
+    } else {
+        Case::Default
+    };
+    study::paper_device(case).fitted_to(&GearParams::default())
+}
+
+fn random_state<const N: usize>() -> SVector<f64, N> {
+    let mut rng = ChaCha8Rng::seed_from_u64(2024);
+    SVector::from_fn(|_, _| rng.random_range(-0.1..0.1))
+}
+
+fn bench_rhs_of<const N: usize, M: OdeModel<N>>(
+    c: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    id: BenchmarkId,
+    m: &M,
+) {
+    let x = random_state::<N>();
+    let mut dx = SVector::<f64, N>::zeros();
+    c.bench_with_input(id, &x, |b, x| {
+        b.iter(|| {
+            m.rhs(0.0, black_box(x), &mut dx);
+            black_box(&dx);
+        })
+    });
+}
+
+fn rhs(c: &mut Criterion) {
+    let mut g = c.benchmark_group("rhs");
+    let (p1, p2) = (gear(Layout::S1), gear(Layout::S2));
+    bench_rhs_of(
+        &mut g,
+        BenchmarkId::new("generated", "default"),
+        &Fokker100Default::build(&p1).unwrap(),
+    );
+    bench_rhs_of(
+        &mut g,
+        BenchmarkId::new("hand", "default"),
+        &FokkerS1::new(&p1).unwrap(),
+    );
+    bench_rhs_of(
+        &mut g,
+        BenchmarkId::new("generated", "s1"),
+        &Fokker100S1::build(&p1).unwrap(),
+    );
+    bench_rhs_of(
+        &mut g,
+        BenchmarkId::new("hand", "s1"),
+        &FokkerS1::new(&p1).unwrap(),
+    );
+    bench_rhs_of(
+        &mut g,
+        BenchmarkId::new("generated", "s2"),
+        &Fokker100S2::build(&p2).unwrap(),
+    );
+    bench_rhs_of(
+        &mut g,
+        BenchmarkId::new("hand", "s2"),
+        &FokkerS2::new(&p2).unwrap(),
+    );
+    g.finish();
+}
+
+fn state_matrix(c: &mut Criterion) {
+    let mut g = c.benchmark_group("state_matrix");
+    let (p1, p2) = (gear(Layout::S1), gear(Layout::S2));
+    g.bench_function(BenchmarkId::new("generated", "default"), |b| {
+        b.iter(|| {
+            black_box(
+                Fokker100Default::build(black_box(&p1))
+                    .unwrap()
+                    .state_matrix(),
+            )
+        })
+    });
+    g.bench_function(BenchmarkId::new("hand", "default"), |b| {
+        b.iter(|| black_box(FokkerS1::new(black_box(&p1)).unwrap().state_matrix()))
+    });
+    g.bench_function(BenchmarkId::new("generated", "s1"), |b| {
+        b.iter(|| black_box(Fokker100S1::build(black_box(&p1)).unwrap().state_matrix()))
+    });
+    g.bench_function(BenchmarkId::new("hand", "s1"), |b| {
+        b.iter(|| black_box(FokkerS1::new(black_box(&p1)).unwrap().state_matrix()))
+    });
+    g.bench_function(BenchmarkId::new("generated", "s2"), |b| {
+        b.iter(|| black_box(Fokker100S2::build(black_box(&p2)).unwrap().state_matrix()))
+    });
+    g.bench_function(BenchmarkId::new("hand", "s2"), |b| {
+        b.iter(|| black_box(FokkerS2::new(black_box(&p2)).unwrap().state_matrix()))
+    });
+    g.finish();
+}
+
+/// The paper's ψ experiment on `m`: α(0) = 0.1 rad, output ψ, 0.5 s, band ±0.0015 rad.
+fn psi_spec<const N: usize, M: StateNames>(m: &M) -> ResponseSpec<N> {
+    ResponseSpec::paper(
+        m.state_index("psi").unwrap(),
+        m.state_index("alpha").unwrap(),
+    )
+    .unwrap()
+}
+
+fn bench_cost_of<const N: usize, M: LinearModel<N> + StateNames>(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    backend: &str,
+    layout: &str,
+    m: &M,
+) {
+    let spec = psi_spec(m);
+    let methods = [
+        ("exact", Method::default()),
+        (
+            "dp5_rtol1e-8",
+            Method::Dp5(Dp5Settings::with_tolerances(1e-8, 1e-12).unwrap()),
+        ),
+        (
+            "rk4_h1e-4",
+            Method::Rk4(Rk4Settings::with_step(1e-4).unwrap()),
+        ),
+    ];
+    for (name, method) in methods {
+        g.bench_function(BenchmarkId::new(format!("{backend}/{name}"), layout), |b| {
+            b.iter(|| black_box(metrics::evaluate_response(m, black_box(&spec), &method).unwrap()))
+        });
+    }
+}
+
+fn cost_evaluation(c: &mut Criterion) {
+    let mut g = c.benchmark_group("cost_evaluation");
+    let (p1, p2) = (gear(Layout::S1), gear(Layout::S2));
+    bench_cost_of(
+        &mut g,
+        "generated",
+        "default",
+        &Fokker100Default::build(&p1).unwrap(),
+    );
+    bench_cost_of(&mut g, "hand", "default", &FokkerS1::new(&p1).unwrap());
+    bench_cost_of(&mut g, "generated", "s1", &Fokker100S1::build(&p1).unwrap());
+    bench_cost_of(&mut g, "hand", "s1", &FokkerS1::new(&p1).unwrap());
+    bench_cost_of(&mut g, "generated", "s2", &Fokker100S2::build(&p2).unwrap());
+    bench_cost_of(&mut g, "hand", "s2", &FokkerS2::new(&p2).unwrap());
+    g.finish();
+}
+
+fn optimisation(c: &mut Criterion) {
+    let mut g = c.benchmark_group("optimisation");
+    g.sample_size(10);
+    let gear = GearParams::default();
+    let start = study::paper_device(Case::Default);
+    for (layout, name) in [(Layout::S1, "s1"), (Layout::S2, "s2")] {
+        for (backend, bname) in [(Backend::Generated, "generated"), (Backend::Hand, "hand")] {
+            let exp = Experiment {
+                backend,
+                ..Default::default()
+            };
+            let settings = DeviceOptSettings::default();
+            g.bench_function(BenchmarkId::new(bname, name), |b| {
+                b.iter(|| {
+                    black_box(
+                        device_opt::optimise_device(&gear, layout, start, &exp, &settings).unwrap(),
+                    )
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, rhs, state_matrix, cost_evaluation, optimisation);
+criterion_main!(benches);
