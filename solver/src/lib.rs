@@ -37,6 +37,6 @@ pub use metrics::{
 pub use model::{LinearModel, OdeModel, StateNames};
 pub use poly::OutputSegment;
 pub use stability::{
-    CriticalSpeed, CriticalSpeedSettings, CriticalSpeedStatus, Mode, StabilityMap,
-    critical_speed, eigenvalues, max_real_part, min_damping_ratio, modes, stability_map,
+    CriticalSpeed, CriticalSpeedSettings, CriticalSpeedStatus, Mode, StabilityMap, critical_speed,
+    eigenvalues, max_real_part, min_damping_ratio, modes, stability_map,
 };

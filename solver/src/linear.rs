@@ -30,6 +30,7 @@ use nalgebra::{DMatrix, SMatrix, SVector};
 
 use crate::error::{SolverError, check_finite, check_initial_state, check_matrix_finite};
 use crate::integrate::{DenseOutput, check_time};
+use crate::metrics::StepEnd;
 use crate::poly::{MAX_COEFFS, OutputSegment};
 
 /// Settings of exact propagation; build them with [`ExactSettings::builder`].
@@ -227,14 +228,24 @@ impl<const N: usize> ExactPropagator<N> {
     }
 
     /// The rows wⱼ (j ≤ m) with y(t_k + θh) = Σⱼ (wⱼ·z_k) θʲ for the output y = c·x.
-    pub(crate) fn output_rows(&self, weights: &SVector<f64, N>) -> [SVector<f64, N>; MAX_COEFFS] {
-        let mut w = [SVector::<f64, N>::zeros(); MAX_COEFFS];
-        w[0] = weights.component_mul(&self.d);
+    pub(crate) fn output_rows(&self, weights: &SVector<f64, N>) -> OutputRows<N> {
+        let mut w = SVector::<f64, N>::zeros();
+        let mut rows = OutputRows {
+            wt: [[0.0; MAX_COEFFS]; N],
+            len: self.degree + 1,
+        };
         let bt = self.b.transpose() * self.h;
-        for j in 1..=self.degree {
-            w[j] = (bt * w[j - 1]) / j as f64;
+        for j in 0..rows.len {
+            w = if j == 0 {
+                weights.component_mul(&self.d)
+            } else {
+                (bt * w) / j as f64
+            };
+            for i in 0..N {
+                rows.wt[i][j] = w[i];
+            }
         }
-        w
+        rows
     }
 
     /// z₀ = D⁻¹ x₀ after checking x₀.
@@ -261,14 +272,10 @@ impl<const N: usize> ExactPropagator<N> {
         let w = self.output_rows(weights);
         let len = self.degree + 1;
         for k in 0..self.n_steps {
-            let mut c = [0.0; MAX_COEFFS];
-            for j in 0..len {
-                c[j] = w[j].dot(&z);
-            }
             on_segment(&OutputSegment::from_array(
                 k as f64 * self.h,
                 self.h,
-                c,
+                w.coeffs(&z),
                 len,
             ));
             z = self.phi * z;
@@ -278,6 +285,54 @@ impl<const N: usize> ExactPropagator<N> {
                     index,
                 });
             }
+        }
+        Ok(())
+    }
+
+    /// The metrics' fast path: per step, y, dy/dθ, d²y/dθ² at both ends from three dot products
+    /// at each grid point, and a builder of the step's full polynomial that the metrics call
+    /// only where an event may lie. Allocates nothing.
+    pub(crate) fn run_output_lazy<F>(
+        &self,
+        x0: &SVector<f64, N>,
+        weights: &SVector<f64, N>,
+        mut on_step: F,
+    ) -> Result<(), SolverError>
+    where
+        F: FnMut(f64, f64, StepEnd, StepEnd, &dyn Fn() -> OutputSegment),
+    {
+        if let Some(index) = crate::error::first_non_finite(weights) {
+            return Err(SolverError::NonFiniteParameter {
+                name: "output weights",
+                value: weights[index],
+            });
+        }
+        let mut z = self.balanced_initial(x0)?;
+        let w = self.output_rows(weights);
+        let len = self.degree + 1;
+        let ends = |z: &SVector<f64, N>| {
+            let [y, dy, half_ddy] = w.first3(z);
+            StepEnd {
+                y,
+                dy,
+                ddy: 2.0 * half_ddy,
+            }
+        };
+        let mut start = ends(&z);
+        for k in 0..self.n_steps {
+            let z_next = self.phi * z;
+            if let Some(index) = crate::error::first_non_finite(&z_next) {
+                return Err(SolverError::NonFiniteState {
+                    t: (k + 1) as f64 * self.h,
+                    index,
+                });
+            }
+            let end = ends(&z_next);
+            let t0 = k as f64 * self.h;
+            let poly = || OutputSegment::from_array(t0, self.h, w.coeffs(&z), len);
+            on_step(t0, self.h, start, end, &poly);
+            start = end;
+            z = z_next;
         }
         Ok(())
     }
@@ -313,6 +368,41 @@ impl<const N: usize> ExactPropagator<N> {
     }
 }
 
+/// The output rows wⱼ stored by state component (`wt[i][j]` = (wⱼ)ᵢ), so that the coefficient
+/// vector (wⱼ·z)ⱼ is a sum of N contiguous axpys, which vectorises.
+#[derive(Debug, Clone)]
+pub(crate) struct OutputRows<const N: usize> {
+    wt: [[f64; MAX_COEFFS]; N],
+    len: usize,
+}
+
+impl<const N: usize> OutputRows<N> {
+    /// The polynomial coefficients (wⱼ·z) for j < len; zero beyond.
+    #[inline]
+    pub(crate) fn coeffs(&self, z: &SVector<f64, N>) -> [f64; MAX_COEFFS] {
+        let mut c = [0.0; MAX_COEFFS];
+        let len = self.len;
+        for (col, &zi) in self.wt.iter().zip(z.iter()) {
+            for (cj, wj) in c[..len].iter_mut().zip(&col[..len]) {
+                *cj += wj * zi;
+            }
+        }
+        c
+    }
+
+    /// (w₀·z, w₁·z, w₂·z): y, dy/dθ and ½ d²y/dθ² at the step start.
+    #[inline]
+    pub(crate) fn first3(&self, z: &SVector<f64, N>) -> [f64; 3] {
+        let mut c = [0.0; 4];
+        for (col, &zi) in self.wt.iter().zip(z.iter()) {
+            for (cj, wj) in c.iter_mut().zip(&col[..4]) {
+                *cj += wj * zi;
+            }
+        }
+        [c[0], c[1], c[2]]
+    }
+}
+
 /// Propagates x′ = A x exactly from x(0) = x₀ over [0, window] with the given settings.
 pub fn propagate_exact<const N: usize>(
     a: &SMatrix<f64, N, N>,
@@ -339,9 +429,7 @@ impl<const N: usize> ExactTrajectory<N> {
 
     /// The state at grid point k (t = k h), k ≤ n.
     pub fn grid_state(&self, k: usize) -> Option<SVector<f64, N>> {
-        self.states
-            .get(k)
-            .map(|z| z.component_mul(&self.prop.d))
+        self.states.get(k).map(|z| z.component_mul(&self.prop.d))
     }
 
     /// Balanced state z(t).
@@ -380,14 +468,10 @@ impl<const N: usize> DenseOutput<N> for ExactTrajectory<N> {
         let w = self.prop.output_rows(weights);
         let len = self.prop.degree + 1;
         for (k, z) in self.states[..self.prop.n_steps].iter().enumerate() {
-            let mut c = [0.0; MAX_COEFFS];
-            for j in 0..len {
-                c[j] = w[j].dot(z);
-            }
             visit(&OutputSegment::from_array(
                 k as f64 * self.prop.h,
                 self.prop.h,
-                c,
+                w.coeffs(z),
                 len,
             ));
         }

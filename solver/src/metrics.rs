@@ -31,8 +31,8 @@
 
 use nalgebra::SVector;
 
-use crate::OdeModel;
 use crate::LinearModel;
+use crate::OdeModel;
 use crate::error::SolverError;
 use crate::integrate::{
     DenseOutput, Dp5Settings, IntegrationStatus, Rk4Settings, dopri5::run_dp5, rk4::run_rk4,
@@ -206,6 +206,14 @@ pub struct ResponseAnalysis {
     pub extrema: Vec<Extremum>,
 }
 
+/// y, dy/dθ and d²y/dθ² at one end of a step.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct StepEnd {
+    pub(crate) y: f64,
+    pub(crate) dy: f64,
+    pub(crate) ddy: f64,
+}
+
 /// Streaming computation of the metrics from the output polynomials of consecutive steps.
 #[derive(Debug, Clone)]
 pub(crate) struct MetricsAccumulator {
@@ -268,52 +276,151 @@ impl MetricsAccumulator {
         }
         let main_sign = sign(self.peak_value);
         self.peak_candidate(t, y);
-        if t > self.peak_time && sign(y) == -main_sign && main_sign != 0 && y.abs() > self.second_peak
+        if t > self.peak_time
+            && sign(y) == -main_sign
+            && main_sign != 0
+            && y.abs() > self.second_peak
         {
             self.second_peak = y.abs();
             self.second_peak_time = Some(t);
         }
     }
 
-    /// Band bookkeeping on a piece [a, b] of the step on which y is monotone.
-    fn band_piece(&mut self, p: &OutputSegment, a: f64, b: f64) {
-        let (ya, yb) = (p.value(a), p.value(b));
+    /// Band bookkeeping on a piece [a, b] of the step on which y is monotone, with y(a) = ya
+    /// and y(b) = yb; the polynomial is only needed (and built) if the piece crosses the band.
+    fn band_piece<F: FnOnce() -> OutputSegment>(
+        &mut self,
+        t0: f64,
+        h: f64,
+        (a, b): (f64, f64),
+        (ya, yb): (f64, f64),
+        poly: F,
+    ) {
         if yb.abs() > self.band {
-            self.last_outside = Some(p.time(b));
+            self.last_outside = Some(t0 + b * h);
         } else if ya.abs() > self.band {
             let level = self.band.copysign(ya);
-            self.last_outside = Some(p.time(monotone_root(p, level, a, b)));
+            self.last_outside = Some(t0 + monotone_root(&poly(), level, a, b) * h);
         }
     }
 
     /// Processes the output polynomial of the next step.
     pub(crate) fn push(&mut self, p: &OutputSegment) {
-        let d1 = p.derivative();
-        let d2 = d1.derivative();
+        let c = p.coeffs();
+        let coeff = |j: usize| c.get(j).copied().unwrap_or(0.0);
+        let start = StepEnd {
+            y: coeff(0),
+            dy: coeff(1),
+            ddy: 2.0 * coeff(2),
+        };
+        let mut end = StepEnd::default();
+        for (j, &cj) in c.iter().enumerate() {
+            let jf = j as f64;
+            end.y += cj;
+            end.dy += jf * cj;
+            end.ddy += jf * (jf - 1.0) * cj;
+        }
+        self.push_lazy(p.t0(), p.h(), start, end, || *p);
+    }
+
+    /// Processes the next step from y, dy/dθ and d²y/dθ² at its two ends; `poly` builds the
+    /// step's polynomial and is called only on the few steps where y′ or y″ changes sign (an
+    /// extremum may be inside) or the band is crossed.
+    ///
+    /// If neither y′ nor y″ changes sign between the ends, y′ is monotone and keeps its sign
+    /// (given at most one root of y″ per step, see the module docs), so y is monotone on the
+    /// step and there is nothing to solve.
+    pub(crate) fn push_lazy<F: Fn() -> OutputSegment>(
+        &mut self,
+        t0: f64,
+        h: f64,
+        start: StepEnd,
+        end: StepEnd,
+        poly: F,
+    ) {
         if !self.started {
             self.started = true;
-            let y0 = p.value(0.0);
-            self.peak_candidate(p.t0(), y0);
-            if y0.abs() > self.band {
-                self.last_outside = Some(p.t0());
+            self.peak_candidate(t0, start.y);
+            if start.y.abs() > self.band {
+                self.last_outside = Some(t0);
             }
         }
-        // Pieces of the step on which y′ is monotone: split at the root of y″, if bracketed.
+        let flips = |slope: i8, v: f64| slope != 0 && sign(v) == -slope;
+        let inflects = start.ddy * end.ddy < 0.0;
+        let needs_roots = inflects
+            || self.slope_sign == 0
+            || flips(self.slope_sign, start.dy)
+            || flips(self.slope_sign, end.dy);
+        let mut ext = [(0.0, 0.0); 2];
+        let mut n_ext = 0;
+        let mut built: Option<OutputSegment> = None;
+        let boundary_flip = flips(self.slope_sign, start.dy);
+        if needs_roots {
+            let p = poly();
+            // An inflection with y′ far from zero is no extremum: |y′(θ) − y′(0)| ≤ V on [0, 1]
+            // with V = Σ_{j≥2} j|c_j| (in dy/dθ units), so |y′(0)| > V proves y′ keeps its sign.
+            let y_prime_bounded_away = self.slope_sign != 0 && !boundary_flip && {
+                let c = p.coeffs();
+                let v: f64 = c
+                    .iter()
+                    .enumerate()
+                    .skip(2)
+                    .map(|(j, cj)| j as f64 * cj.abs())
+                    .sum();
+                start.dy.abs() > v
+            };
+            if !y_prime_bounded_away {
+                self.locate_extrema(&p, t0, h, start, end, inflects, &mut ext, &mut n_ext);
+            }
+            built = Some(p);
+        }
+        // Pieces on which y is monotone: between consecutive extrema.
+        let (mut a, mut ya) = (0.0, start.y);
+        let get = || built.unwrap_or_else(&poly);
+        for &(theta, y) in &ext[..n_ext] {
+            self.band_piece(t0, h, (a, theta), (ya, y), get);
+            (a, ya) = (theta, y);
+        }
+        self.band_piece(t0, h, (a, 1.0), (ya, end.y), get);
+        self.final_value = end.y;
+        self.final_outside = end.y.abs() > self.band;
+        self.t_end = t0 + h;
+    }
+
+    /// Finds the extrema of the step's polynomial `p` (sign changes of y′ against the carried
+    /// slope sign), records them and appends (θ, y) to `ext`.
+    #[allow(clippy::too_many_arguments)]
+    fn locate_extrema(
+        &mut self,
+        p: &OutputSegment,
+        t0: f64,
+        h: f64,
+        start: StepEnd,
+        end: StepEnd,
+        inflects: bool,
+        ext: &mut [(f64, f64); 2],
+        n_ext: &mut usize,
+    ) {
+        let d1 = p.derivative();
+
+        // One flip of y′ between the ends with at most one turn of y′ is one root, bracketed
+        // by [0, 1]; otherwise split the step at the root of y″ so y′ is monotone on each piece.
+        let single_flip = self.slope_sign != 0
+            && sign(start.dy) == self.slope_sign
+            && sign(end.dy) == -self.slope_sign;
         let mut cuts = [0.0, 1.0, 1.0];
         let mut n_cuts = 2;
-        let (s0, s1) = (d2.value(0.0), d2.value(1.0));
-        if s0 * s1 < 0.0 {
-            cuts[1] = monotone_root(&d2, 0.0, 0.0, 1.0);
+        if inflects && !single_flip {
+            cuts[1] = monotone_root(&d1.derivative(), 0.0, 0.0, 1.0);
             n_cuts = 3;
         }
         // Extrema: sign changes of y′ against the slope sign carried so far.
-        let mut ext = [0.0; 2];
-        let mut n_ext = 0;
         for w in cuts[..n_cuts].windows(2) {
             let (a, b) = (w[0], w[1]);
-            let (fa, fb) = (d1.value(a), d1.value(b));
+            let fa = if a == 0.0 { start.dy } else { d1.value(a) };
+            let fb = if b == 1.0 { end.dy } else { d1.value(b) };
             if self.slope_sign == 0 {
-                // Before the first non-zero slope: y′(a) = 0 at the start is not an extremum.
+                // Before the first non-zero slope: y′(a) = 0 at the start is no extremum.
                 self.slope_sign = if fa != 0.0 { sign(fa) } else { sign(fb) };
                 if fa == 0.0 {
                     continue;
@@ -330,24 +437,15 @@ impl MetricsAccumulator {
                 } else {
                     ExtremumKind::Minimum
                 };
-                if n_ext < ext.len() {
-                    ext[n_ext] = theta;
-                    n_ext += 1;
+                let y = p.value(theta);
+                if *n_ext < ext.len() {
+                    ext[*n_ext] = (theta, y);
+                    *n_ext += 1;
                 }
-                self.extremum(p.time(theta), p.value(theta), kind);
+                self.extremum(t0 + theta * h, y, kind);
                 self.slope_sign = sign(fb);
             }
         }
-        // Pieces on which y is monotone: between consecutive extrema.
-        let mut a = 0.0;
-        for &theta in &ext[..n_ext] {
-            self.band_piece(p, a, theta);
-            a = theta;
-        }
-        self.band_piece(p, a, 1.0);
-        self.final_value = p.value(1.0);
-        self.final_outside = self.final_value.abs() > self.band;
-        self.t_end = p.t1();
     }
 
     pub(crate) fn finish(mut self, status: IntegrationStatus) -> ResponseAnalysis {
@@ -461,7 +559,9 @@ pub fn evaluate_response_exact<const N: usize>(
     spec.validate()?;
     let prop = ExactPropagator::new(a, spec.window, settings)?;
     let mut acc = MetricsAccumulator::new(spec.band, false);
-    prop.run_output(&spec.x0, &spec.output, |s| acc.push(s))?;
+    prop.run_output_lazy(&spec.x0, &spec.output, |t0, h, start, end, poly| {
+        acc.push_lazy(t0, h, start, end, poly)
+    })?;
     Ok(acc.finish(IntegrationStatus::Completed).metrics)
 }
 

@@ -92,11 +92,6 @@ impl OutputSegment {
             len,
         }
     }
-
-    /// Time of normalised time θ.
-    pub(crate) fn time(&self, theta: f64) -> f64 {
-        self.t0 + theta * self.h
-    }
 }
 
 /// Horner evaluation of Σ c[j] xʲ.
@@ -115,13 +110,29 @@ pub(crate) fn sign(v: f64) -> i8 {
     }
 }
 
-/// The root of `p − level` in [a, b], where `p − level` is monotone on [a, b] and has values of
-/// opposite sign (or zero) at the ends.
+/// Time resolution of located events, s: well below the 10⁻¹² s the metrics promise.
+pub(crate) const EVENT_TIME_TOL: f64 = 1e-13;
+
+impl OutputSegment {
+    /// (y, dy/dθ) at θ in one Horner pass.
+    pub(crate) fn value_and_slope(&self, theta: f64) -> (f64, f64) {
+        let c = &self.coeffs[..self.len];
+        let (mut v, mut d) = (0.0, 0.0);
+        for &cj in c.iter().rev() {
+            d = d * theta + v;
+            v = v * theta + cj;
+        }
+        (v, d)
+    }
+}
+
+/// The root of `p − level` in [a, b], where `p − level` has values of opposite sign (or zero)
+/// at the ends and exactly one root between them.
 ///
 /// Safeguarded Newton: each Newton step that leaves the current bracket is replaced by a
 /// bisection, so the bracket shrinks every iteration and the iteration cannot diverge. It stops
-/// when the step falls below a few ulps of θ ∈ [0, 1] (far below 10⁻¹² s for any step
-/// h ≤ 1 s) or after 100 iterations, which bisection alone would need only past 2⁻¹⁰⁰.
+/// once a step is below [`EVENT_TIME_TOL`] in time (Newton converges quadratically, so the
+/// remaining error is far smaller) or the bracket is a few ulps wide, at most 100 iterations.
 pub(crate) fn monotone_root(p: &OutputSegment, level: f64, a: f64, b: f64) -> f64 {
     let fa = p.value(a) - level;
     let fb = p.value(b) - level;
@@ -131,6 +142,7 @@ pub(crate) fn monotone_root(p: &OutputSegment, level: f64, a: f64, b: f64) -> f6
     if fb == 0.0 {
         return b;
     }
+    let tol = (EVENT_TIME_TOL / p.h.abs()).max(4.0 * f64::EPSILON);
     // Orient the bracket so that f(lo) < 0 < f(hi).
     let (mut lo, mut hi) = if fa < 0.0 { (a, b) } else { (b, a) };
     // Start from the secant (regula falsi) point, which is exact for a linear p.
@@ -139,7 +151,8 @@ pub(crate) fn monotone_root(p: &OutputSegment, level: f64, a: f64, b: f64) -> f6
         x = 0.5 * (a + b);
     }
     for _ in 0..100 {
-        let f = p.value(x) - level;
+        let (v, df) = p.value_and_slope(x);
+        let f = v - level;
         if f == 0.0 {
             return x;
         }
@@ -148,13 +161,14 @@ pub(crate) fn monotone_root(p: &OutputSegment, level: f64, a: f64, b: f64) -> f6
         } else {
             hi = x;
         }
-        let df = p.dvalue(x);
         let (left, right) = if lo < hi { (lo, hi) } else { (hi, lo) };
-        let mut next = if df != 0.0 { x - f / df } else { f64::NAN };
-        if !(next > left && next < right) {
-            next = 0.5 * (left + right);
-        }
-        if (next - x).abs() <= 4.0 * f64::EPSILON || right - left <= 4.0 * f64::EPSILON {
+        let newton = if df != 0.0 { x - f / df } else { f64::NAN };
+        let next = if newton > left && newton < right {
+            newton
+        } else {
+            0.5 * (left + right)
+        };
+        if (next - x).abs() <= tol || right - left <= 4.0 * f64::EPSILON {
             return next;
         }
         x = next;
@@ -173,7 +187,7 @@ mod tests {
         let r = monotone_root(&p, 0.0, 0.0, 1.0);
         // The root is simple with |p′| ≈ 1.1, so round-off in p of ~1e-16 moves it ~1e-16.
         assert!((r - 0.3).abs() < 1e-15, "root {r}");
-        assert!((p.time(r) - 2.15).abs() < 1e-15);
+        assert!((p.t0() + r * p.h() - 2.15).abs() < 1e-15);
     }
 
     #[test]

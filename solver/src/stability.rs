@@ -87,9 +87,7 @@ pub fn modes<const N: usize>(a: &SMatrix<f64, N, N>) -> Result<Vec<Mode>, Solver
 
 /// max Re λ(A): negative iff A is asymptotically stable.
 pub fn max_real_part<const N: usize>(a: &SMatrix<f64, N, N>) -> Result<f64, SolverError> {
-    Ok(eigenvalues(a)?
-        .first()
-        .map_or(f64::NEG_INFINITY, |z| z.re))
+    Ok(eigenvalues(a)?.first().map_or(f64::NEG_INFINITY, |z| z.re))
 }
 
 /// The smallest damping ratio over all modes of A (+∞ for N = 0).

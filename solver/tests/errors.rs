@@ -6,8 +6,8 @@ use common::Oscillator;
 use nalgebra::{SMatrix, SVector};
 use solver::{
     Dp5Settings, ExactSettings, IntegrationStatus, Method, OdeModel, ResponseSpec, Rk4Settings,
-    SolverError, evaluate_response, evaluate_response_exact, evaluate_response_ode,
-    integrate_dp5, integrate_rk4, propagate_exact,
+    SolverError, evaluate_response, evaluate_response_exact, evaluate_response_ode, integrate_dp5,
+    integrate_rk4, propagate_exact,
 };
 
 /// x′ = −x, but the right-hand side returns NaN from t = 0.1 s on (a model bug).
@@ -91,7 +91,10 @@ fn finite_time_blow_up_is_a_step_underflow_near_t_1() {
     match r {
         Err(SolverError::StepSizeUnderflow { t, step }) => {
             assert!((t - 1.0).abs() < 1e-3, "t = {t}");
-            assert!(step > 0.0 && step < 10.0 * f64::EPSILON * t, "step = {step}");
+            assert!(
+                step > 0.0 && step < 10.0 * f64::EPSILON * t,
+                "step = {step}"
+            );
         }
         other => panic!("expected StepSizeUnderflow near t = 1, got {other:?}"),
     }
@@ -113,11 +116,17 @@ fn invalid_tolerances_and_settings_are_named() {
     ));
     assert!(matches!(
         Dp5Settings::builder().max_steps(0).build(),
-        Err(SolverError::InvalidSetting { name: "max_steps", .. })
+        Err(SolverError::InvalidSetting {
+            name: "max_steps",
+            ..
+        })
     ));
     assert!(matches!(
         Dp5Settings::builder().initial_step(-1.0).build(),
-        Err(SolverError::InvalidSetting { name: "initial_step", .. })
+        Err(SolverError::InvalidSetting {
+            name: "initial_step",
+            ..
+        })
     ));
     assert!(matches!(
         Rk4Settings::with_step(0.0),
@@ -125,7 +134,10 @@ fn invalid_tolerances_and_settings_are_named() {
     ));
     assert!(matches!(
         ExactSettings::builder().max_step_norm(5.0).build(),
-        Err(SolverError::InvalidSetting { name: "max_step_norm", .. })
+        Err(SolverError::InvalidSetting {
+            name: "max_step_norm",
+            ..
+        })
     ));
 }
 
@@ -155,7 +167,10 @@ fn bad_windows_and_bands_are_rejected() {
     let e = ExactSettings::default();
     for window in [0.0, -1.0, f64::NAN] {
         let spec = ResponseSpec { window, ..good };
-        assert!(evaluate_response_exact(&osc.matrix(), &spec, &e).is_err(), "{window}");
+        assert!(
+            evaluate_response_exact(&osc.matrix(), &spec, &e).is_err(),
+            "{window}"
+        );
     }
     let spec = ResponseSpec { band: -1.0, ..good };
     assert!(matches!(
@@ -168,7 +183,10 @@ fn bad_windows_and_bands_are_rejected() {
     };
     assert!(matches!(
         evaluate_response_exact(&osc.matrix(), &spec, &e),
-        Err(SolverError::NonFiniteParameter { name: "output weights", .. })
+        Err(SolverError::NonFiniteParameter {
+            name: "output weights",
+            ..
+        })
     ));
     assert!(matches!(
         integrate_dp5(&osc.model(), 0.5, &good.x0, 0.5, &Dp5Settings::default()),
@@ -195,7 +213,10 @@ fn the_step_budget_is_a_status_not_an_error() {
         band: 0.0015,
     };
     let m = evaluate_response_ode(&osc.model(), &spec, &Method::Dp5(s)).unwrap();
-    assert!(matches!(m.status, IntegrationStatus::MaxStepsReached { .. }));
+    assert!(matches!(
+        m.status,
+        IntegrationStatus::MaxStepsReached { .. }
+    ));
     assert!(m.t_end < 0.5 && m.peak.is_finite());
 }
 

@@ -56,7 +56,10 @@ fn exact_lag_matches_analytic() {
         let want = (-t / tau).exp();
         let got = traj.state(t).unwrap()[0];
         // Relative: x decays to e^{-16.7} ≈ 6e-8; the propagation is exact up to round-off.
-        assert!((got - want).abs() <= 1e-13 * want.max(1e-300) + 1e-300, "t={t} {got} vs {want}");
+        assert!(
+            (got - want).abs() <= 1e-13 * want.max(1e-300) + 1e-300,
+            "t={t} {got} vs {want}"
+        );
         let d = traj.derivative(t).unwrap()[0];
         assert!((d + want / tau).abs() <= 1e-13 * want / tau);
     }
@@ -97,8 +100,14 @@ fn rk4_oscillator_and_lag_match_analytic() {
     let osc = Oscillator::gear_like();
     let x0 = SVector::<f64, 2>::new(0.0, 1.0);
     let h = 1e-4;
-    let traj = integrate_rk4(&osc.model(), 0.0, &x0, 0.5, &Rk4Settings::with_step(h).unwrap())
-        .unwrap();
+    let traj = integrate_rk4(
+        &osc.model(),
+        0.0,
+        &x0,
+        0.5,
+        &Rk4Settings::with_step(h).unwrap(),
+    )
+    .unwrap();
     let (ex, ev) = oscillator_error(&traj, &osc, 0.0, 1.0);
     eprintln!("max errors x {ex:e}, x' {ev:e}");
     // RK4 global error ≈ T ω (ωh)⁴ / 120 × amplitude: 0.5·62.8·(6.3e-3)⁴/120 ≈ 4e-10 relative;
@@ -137,7 +146,10 @@ fn rk4_converges_at_fourth_order() {
         .iter()
         .map(|&h| {
             let s = Rk4Settings::with_step(h).unwrap();
-            end_error(&integrate_rk4(&osc.model(), 0.0, &x0, 0.5, &s).unwrap(), &osc)
+            end_error(
+                &integrate_rk4(&osc.model(), 0.0, &x0, 0.5, &s).unwrap(),
+                &osc,
+            )
         })
         .collect();
     eprintln!("RK4 end errors {errs:?}");
@@ -155,7 +167,12 @@ fn dp5_converges_at_fifth_order() {
     let x0 = SVector::<f64, 2>::new(0.0, 1.0);
     let errs: Vec<f64> = [5e-3, 2.5e-3, 1.25e-3, 6.25e-4]
         .iter()
-        .map(|&h| end_error(&integrate_dp5_fixed(&osc.model(), 0.0, &x0, 0.5, h).unwrap(), &osc))
+        .map(|&h| {
+            end_error(
+                &integrate_dp5_fixed(&osc.model(), 0.0, &x0, 0.5, h).unwrap(),
+                &osc,
+            )
+        })
         .collect();
     eprintln!("DP5 fixed-step end errors {errs:?}");
     for w in errs.windows(2) {
@@ -182,7 +199,10 @@ fn dp5_error_scales_with_tolerance() {
             let gain = e_prev / e;
             assert!(gain > 10.0 && gain < 1000.0, "gain {gain} at tol {tol}");
             let ratio = steps as f64 / steps_prev as f64;
-            assert!(ratio > 1.8 && ratio < 3.5, "step ratio {ratio} at tol {tol}");
+            assert!(
+                ratio > 1.8 && ratio < 3.5,
+                "step ratio {ratio} at tol {tol}"
+            );
         }
         prev = Some((e, steps));
     }
@@ -202,8 +222,14 @@ fn three_methods_agree_on_the_oscillator() {
         &Dp5Settings::with_tolerances(1e-12, 1e-14).unwrap(),
     )
     .unwrap();
-    let rk4 = integrate_rk4(&model, 0.0, &x0, 0.5, &Rk4Settings::with_step(2.5e-5).unwrap())
-        .unwrap();
+    let rk4 = integrate_rk4(
+        &model,
+        0.0,
+        &x0,
+        0.5,
+        &Rk4Settings::with_step(2.5e-5).unwrap(),
+    )
+    .unwrap();
     for t in probe_times(0.5) {
         let want = osc.exact(0.02, -0.5, t);
         let e = exact.state(t).unwrap();

@@ -5,10 +5,9 @@ mod common;
 use common::{Oscillator, bisect, lag};
 use nalgebra::SVector;
 use solver::{
-    DenseOutput, Dp5Settings, ExactSettings, ExtremumKind, IntegrationStatus, Method,
-    ResponseSpec, Rk4Settings, Settling, SolverError, analyse, evaluate_response,
-    evaluate_response_exact, evaluate_response_ode, integrate_dp5, integrate_rk4,
-    propagate_exact,
+    DenseOutput, Dp5Settings, ExactSettings, ExtremumKind, IntegrationStatus, Method, ResponseSpec,
+    Rk4Settings, Settling, SolverError, analyse, evaluate_response, evaluate_response_exact,
+    evaluate_response_ode, integrate_dp5, integrate_rk4, propagate_exact,
 };
 
 const BAND: f64 = 0.0015;
@@ -40,7 +39,12 @@ fn methods() -> Vec<(&'static str, Method, f64, f64)> {
     vec![
         // Exact: round-off. Peak times are roots of x′ with |x″| ≈ ω ≈ 63 at the peak, so
         // ~1e-16 errors in x′ move them by ~1e-17 s; 1e-10 s is the brief's requirement.
-        ("exact", Method::Exact(ExactSettings::default()), 1e-10, 1e-12),
+        (
+            "exact",
+            Method::Exact(ExactSettings::default()),
+            1e-10,
+            1e-12,
+        ),
         // DP5 at rtol 1e-10: the dense x′ error is ~2e-9 (measured in the integrator tests'
         // bound of 100 × tol), giving δt ≈ δx′/|x″| ≈ 3e-11 s; allow 1e-9 s and 1e-8 in value.
         (
@@ -50,7 +54,12 @@ fn methods() -> Vec<(&'static str, Method, f64, f64)> {
             1e-8,
         ),
         // RK4 at h = 1e-4: x′ error ~2e-9 as well (cubic Hermite derivative), same bands.
-        ("rk4", Method::Rk4(Rk4Settings::with_step(1e-4).unwrap()), 1e-9, 1e-8),
+        (
+            "rk4",
+            Method::Rk4(Rk4Settings::with_step(1e-4).unwrap()),
+            1e-9,
+            1e-8,
+        ),
     ]
 }
 
@@ -72,14 +81,32 @@ fn oscillator_peak_second_peak_and_settling_match_analytic() {
             m.second_peak_time.unwrap_or(f64::NAN) - t2,
             m.settling_time().unwrap_or(f64::NAN) - t_settle
         );
-        assert!((m.peak_time - t1).abs() < dt, "{name}: peak time {} vs {t1}", m.peak_time);
-        assert!((m.peak - x(t1)).abs() < dv * 0.016, "{name}: peak {} vs {}", m.peak, x(t1));
+        assert!(
+            (m.peak_time - t1).abs() < dt,
+            "{name}: peak time {} vs {t1}",
+            m.peak_time
+        );
+        assert!(
+            (m.peak - x(t1)).abs() < dv * 0.016,
+            "{name}: peak {} vs {}",
+            m.peak,
+            x(t1)
+        );
         assert!(m.peak_value > 0.0);
         let t2_got = m.second_peak_time.expect("a second peak");
-        assert!((t2_got - t2).abs() < dt, "{name}: 2nd peak time {t2_got} vs {t2}");
-        assert!((m.second_peak - x(t2).abs()).abs() < dv * 0.016, "{name}: 2nd peak");
+        assert!(
+            (t2_got - t2).abs() < dt,
+            "{name}: 2nd peak time {t2_got} vs {t2}"
+        );
+        assert!(
+            (m.second_peak - x(t2).abs()).abs() < dv * 0.016,
+            "{name}: 2nd peak"
+        );
         let ts = m.settling_time().expect("settles");
-        assert!((ts - t_settle).abs() < dt, "{name}: settling {ts} vs {t_settle}");
+        assert!(
+            (ts - t_settle).abs() < dt,
+            "{name}: settling {ts} vs {t_settle}"
+        );
         assert!(matches!(m.settling, Settling::Settled { .. }));
         assert!((m.final_value - x(0.5)).abs() < dv * 0.016);
         assert_eq!(m.t_end, 0.5);
@@ -120,10 +147,20 @@ fn extrema_sequence_matches_analytic_for_every_method() {
         &Dp5Settings::with_tolerances(1e-10, 1e-12).unwrap(),
     )
     .unwrap();
-    let rk4 = integrate_rk4(&model, 0.0, &x0, 0.5, &Rk4Settings::with_step(1e-4).unwrap())
-        .unwrap();
+    let rk4 = integrate_rk4(
+        &model,
+        0.0,
+        &x0,
+        0.5,
+        &Rk4Settings::with_step(1e-4).unwrap(),
+    )
+    .unwrap();
     let analyses = [
-        ("exact", analyse(&exact, &c, BAND, IntegrationStatus::Completed).unwrap(), 1e-10),
+        (
+            "exact",
+            analyse(&exact, &c, BAND, IntegrationStatus::Completed).unwrap(),
+            1e-10,
+        ),
         ("dp5", analyse(&dp5, &c, BAND, dp5.status()).unwrap(), 1e-9),
         ("rk4", analyse(&rk4, &c, BAND, rk4.status()).unwrap(), 1e-9),
     ];
@@ -131,7 +168,11 @@ fn extrema_sequence_matches_analytic_for_every_method() {
         assert_eq!(a.extrema.len(), expected.len(), "{name}: {:?}", a.extrema);
         assert_eq!(a.metrics.extremum_count, expected.len());
         for (i, (e, &t)) in a.extrema.iter().zip(&expected).enumerate() {
-            assert!((e.t - t).abs() < dt, "{name}: extremum {i} at {} vs {t}", e.t);
+            assert!(
+                (e.t - t).abs() < dt,
+                "{name}: extremum {i} at {} vs {t}",
+                e.t
+            );
             let kind = if i % 2 == 0 {
                 ExtremumKind::Maximum
             } else {
@@ -155,10 +196,17 @@ fn an_extremum_on_a_step_boundary_is_counted_once() {
         ..spec_x_from_velocity(1.0)
     };
     let prop = solver::ExactPropagator::new(&osc.matrix(), spec.window, &settings).unwrap();
-    assert_eq!(prop.steps() % 20, 0, "grid must contain t1; {} steps", prop.steps());
+    assert_eq!(
+        prop.steps() % 20,
+        0,
+        "grid must contain t1; {} steps",
+        prop.steps()
+    );
     let traj = prop.propagate(&spec.x0).unwrap();
     let a = analyse(&traj, &spec.output, BAND, IntegrationStatus::Completed).unwrap();
-    let expected = (0..).take_while(|&k| osc.extremum_time(k) < spec.window).count();
+    let expected = (0..)
+        .take_while(|&k| osc.extremum_time(k) < spec.window)
+        .count();
     assert_eq!(a.extrema.len(), expected, "{:?}", a.extrema);
     assert!((a.extrema[0].t - t1).abs() < 1e-10);
 }
@@ -177,9 +225,17 @@ fn lag_has_its_peak_at_zero_no_overshoot_and_analytic_settling() {
     for (name, method, dt) in [
         ("exact", Method::Exact(ExactSettings::default()), 1e-12),
         // δt = δx/|x′| = δx τ/b: DP5 δx ≤ 100 (rtol b + atol) ≈ 1e-11 gives ≈ 2e-10 s.
-        ("dp5", Method::Dp5(Dp5Settings::with_tolerances(1e-10, 1e-13).unwrap()), 1e-9),
+        (
+            "dp5",
+            Method::Dp5(Dp5Settings::with_tolerances(1e-10, 1e-13).unwrap()),
+            1e-9,
+        ),
         // RK4 relative error ~(h/τ)⁴/120 per τ ≈ 1e-13 → δt ≈ 1e-13 τ ≪ 1e-9.
-        ("rk4", Method::Rk4(Rk4Settings::with_step(1e-4).unwrap()), 1e-9),
+        (
+            "rk4",
+            Method::Rk4(Rk4Settings::with_step(1e-4).unwrap()),
+            1e-9,
+        ),
     ] {
         let m = evaluate_response(&model, &spec, &method).unwrap();
         assert_eq!(m.peak, 1.0, "{name}");
@@ -202,18 +258,14 @@ fn settling_statuses_are_explicit() {
     assert_eq!(m.settling_time(), Some(0.0));
 
     // A negatively damped oscillator ending on an extremum far outside the band.
-    let unstable = Oscillator {
-        zeta: -0.05,
-        ..osc
-    };
+    let unstable = Oscillator { zeta: -0.05, ..osc };
     let t_end = unstable.extremum_time(10);
     let spec = ResponseSpec {
         window: t_end,
         ..spec_x_from_velocity(1.0)
     };
     assert!(unstable.exact(0.0, 1.0, t_end)[0].abs() > 10.0 * BAND);
-    let m =
-        evaluate_response_exact(&unstable.matrix(), &spec, &ExactSettings::default()).unwrap();
+    let m = evaluate_response_exact(&unstable.matrix(), &spec, &ExactSettings::default()).unwrap();
     assert_eq!(m.settling, Settling::NotSettled);
     assert_eq!(m.settling_time(), None);
     // Growing: the main peak is the window end itself, so there is no overshoot after it.
@@ -231,7 +283,10 @@ fn paper_spec_and_exact_method_needs_a_linear_model() {
     assert_eq!(spec.output[0], 1.0);
     assert!(matches!(
         ResponseSpec::<8>::paper(8, 0),
-        Err(SolverError::InvalidSetting { name: "psi index", .. })
+        Err(SolverError::InvalidSetting {
+            name: "psi index",
+            ..
+        })
     ));
 
     let osc = Oscillator::gear_like();

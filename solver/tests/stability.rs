@@ -29,7 +29,10 @@ fn eigenvalues_of_a_known_polynomial() {
     // Well-separated roots of a balanced companion matrix: backward-stable QR gives ~1e-14.
     // The three roots with Re = −1 may come in any order, so match each wanted root.
     for w in want {
-        assert!(ev.iter().any(|z| (z - w).norm() < 1e-12), "{w} not in {ev:?}");
+        assert!(
+            ev.iter().any(|z| (z - w).norm() < 1e-12),
+            "{w} not in {ev:?}"
+        );
     }
     assert!((ev[3] - want[3]).norm() < 1e-12);
     let m = modes(&a).unwrap();
@@ -90,7 +93,10 @@ fn no_crossing_in_range_is_a_status() {
     ));
     assert!(matches!(
         CriticalSpeedSettings::new(1, 1e-10, 10),
-        Err(SolverError::InvalidSetting { name: "scan_points", .. })
+        Err(SolverError::InvalidSetting {
+            name: "scan_points",
+            ..
+        })
     ));
 }
 

@@ -338,8 +338,7 @@ fn dense_segment<const N: usize>(
     let r4 = r2 - s.k7 * h - r3;
     let r5 = (k1 * D1 + s.k3 * D3 + s.k4 * D4 + s.k5 * D5 + s.k6 * D6 + s.k7 * D7) * h;
     // x0 + θ r2 + θ(1−θ) r3 + θ²(1−θ) r4 + θ²(1−θ)² r5 expanded in powers of θ.
-    let coeffs: [SVector<f64, N>; SEGMENT_COEFFS] =
-        [*y, r2 + r3, r4 + r5 - r3, -r4 - r5 * 2.0, r5];
+    let coeffs: [SVector<f64, N>; SEGMENT_COEFFS] = [*y, r2 + r3, r4 + r5 - r3, -r4 - r5 * 2.0, r5];
     Segment { t0: t, h, coeffs }
 }
 

@@ -95,8 +95,20 @@ where
         } else {
             t0 + (i + 1) as f64 * h
         };
-        eval_rhs(model, t + 0.5 * h, &(y + k1 * (0.5 * h)), &mut k2, &mut stats)?;
-        eval_rhs(model, t + 0.5 * h, &(y + k2 * (0.5 * h)), &mut k3, &mut stats)?;
+        eval_rhs(
+            model,
+            t + 0.5 * h,
+            &(y + k1 * (0.5 * h)),
+            &mut k2,
+            &mut stats,
+        )?;
+        eval_rhs(
+            model,
+            t + 0.5 * h,
+            &(y + k2 * (0.5 * h)),
+            &mut k3,
+            &mut stats,
+        )?;
         eval_rhs(model, t + h, &(y + k3 * h), &mut k4, &mut stats)?;
         let y1 = y + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
         if let Some(index) = first_non_finite(&y1) {
