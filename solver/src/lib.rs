@@ -32,7 +32,8 @@ pub use integrate::{
 pub use linear::{ExactPropagator, ExactSettings, ExactTrajectory, propagate_exact};
 pub use metrics::{
     Extremum, ExtremumKind, Method, ResponseAnalysis, ResponseMetrics, ResponseSpec, Settling,
-    analyse, evaluate_response, evaluate_response_exact, evaluate_response_ode, sample_output,
+    analyse, evaluate_output_exact, evaluate_response, evaluate_response_exact,
+    evaluate_response_ode, sample_output,
 };
 pub use model::{LinearModel, OdeModel, StateNames};
 pub use poly::OutputSegment;

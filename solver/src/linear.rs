@@ -155,6 +155,13 @@ impl<const N: usize> ExactPropagator<N> {
         settings: &ExactSettings,
     ) -> Result<Self, SolverError> {
         settings.validate()?;
+        if N == 0 {
+            return Err(SolverError::InvalidSetting {
+                name: "state dimension N",
+                value: 0.0,
+                reason: "a system needs at least one state",
+            });
+        }
         check_matrix_finite(a)?;
         check_finite("window", window)?;
         if window <= 0.0 {

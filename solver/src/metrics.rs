@@ -7,15 +7,24 @@
 //! polynomial in θ = (t − t₀)/h (see [`crate::poly`]), hence so are y and its derivatives.
 //!
 //! ## Locating events
-//! On each step: the root of y″ (if y″ changes sign over the step) splits it into at most two
-//! pieces on which y′ is monotone; on each such piece a sign change of y′ brackets exactly one
-//! extremum, refined by safeguarded Newton to round-off (far below 10⁻¹² s). The extrema split
-//! the step into pieces on which y is monotone, where each band crossing |y| = b is again a
-//! single bracketed root. The sign of y′ is carried across step boundaries, so an extremum that
-//! falls on a boundary is found once. This is exact as long as y″ changes sign at most once per
-//! step; the exact path's grid rule (no mode turns by more than θ_max = 1 rad per step) and the
-//! accuracy-controlled steps of DP5 make that hold for any response that is resolved at all.
-//! Extrema closer together than that (a ripple of relative size ~10⁻¹⁶) are not resolved.
+//! On each step, with y, y′ and y″ known at both ends:
+//! - if neither y′ nor y″ changes sign between the ends, y′ is monotone and keeps its sign, so y
+//!   is monotone: no extremum, and a band crossing is decided by the end values alone;
+//! - otherwise the step's polynomial is built; an inflection with |y′(0)| > V = Σ_{j≥2} j|pⱼ|
+//!   (a rigorous bound on the change of y′ over the step) is dismissed; else the root of y″ (if
+//!   bracketed and needed) splits the step into pieces on which y′ is monotone, and each sign
+//!   change of y′ on a piece brackets exactly one extremum, refined by safeguarded Newton to
+//!   10⁻¹³ s;
+//! - the extrema split the step into pieces on which y is monotone, where each band crossing
+//!   |y| = b is again a single bracketed root.
+//!
+//! The sign of y′ is carried across step boundaries, so an extremum that falls on a boundary is
+//! found once. This is exact as long as y″ changes sign at most once per step; the exact path's
+//! grid rule (no mode turns by more than θ_max = 1 rad per step) and the accuracy-controlled
+//! steps of DP5 make that hold for any response that is resolved at all. A pair of extrema
+//! closer together than that (a ripple far below the integration error) is not resolved.
+//! On the exact path only three dot products per grid point are needed for the ends; the full
+//! Taylor polynomial is built on the ~20 % of steps where an event may lie.
 //!
 //! ## Definitions (MODEL.md)
 //! - peak: max |y| over [0, T], attained at an extremum or at an end of the window;
@@ -558,8 +567,20 @@ pub fn evaluate_response_exact<const N: usize>(
 ) -> Result<ResponseMetrics, SolverError> {
     spec.validate()?;
     let prop = ExactPropagator::new(a, spec.window, settings)?;
-    let mut acc = MetricsAccumulator::new(spec.band, false);
-    prop.run_output_lazy(&spec.x0, &spec.output, |t0, h, start, end, poly| {
+    evaluate_output_exact(&prop, &spec.x0, &spec.output, spec.band)
+}
+
+/// The metrics of one output from a prebuilt propagator (its window is the window), so that
+/// several outputs (ψ, v₁, Λ) or initial states share one balancing and one Φ.
+pub fn evaluate_output_exact<const N: usize>(
+    prop: &ExactPropagator<N>,
+    x0: &SVector<f64, N>,
+    output: &SVector<f64, N>,
+    band: f64,
+) -> Result<ResponseMetrics, SolverError> {
+    check_band(band)?;
+    let mut acc = MetricsAccumulator::new(band, false);
+    prop.run_output_lazy(x0, output, |t0, h, start, end, poly| {
         acc.push_lazy(t0, h, start, end, poly)
     })?;
     Ok(acc.finish(IntegrationStatus::Completed).metrics)

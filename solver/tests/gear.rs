@@ -69,3 +69,80 @@ fn three_methods_agree_on_the_gear() {
         );
     }
 }
+
+#[test]
+fn exact_grid_misses_no_extremum_of_the_gear_response() {
+    // The exact path brackets events on its coarse grid (θ_max = 1); RK4 at h = 2 µs steps
+    // ~700× finer. The same extrema (count, times, values) on both shows that the grid rule
+    // resolves every extremum of ψ, v₁ and Λ-like outputs of this gear.
+    let a = Gear::default().state_matrix();
+    let spec = ResponseSpec::<8>::paper(PSI, ALPHA).unwrap();
+    let exact = solver::propagate_exact(&a, &spec.x0, 0.5, &ExactSettings::default()).unwrap();
+    let fine = solver::integrate_rk4(
+        &Lti { a },
+        0.0,
+        &spec.x0,
+        0.5,
+        &Rk4Settings::with_step(2e-6).unwrap(),
+    )
+    .unwrap();
+    // ψ, α and a mix of η and φ (the shape of Λ) as outputs.
+    let mut lambda_like = nalgebra::SVector::<f64, 8>::zeros();
+    lambda_like[1] = 1.459;
+    lambda_like[2] = 1.0;
+    for (k, w) in [
+        nalgebra::SVector::<f64, 8>::from_fn(|i, _| if i == PSI { 1.0 } else { 0.0 }),
+        nalgebra::SVector::<f64, 8>::from_fn(|i, _| if i == ALPHA { 1.0 } else { 0.0 }),
+        lambda_like,
+    ]
+    .iter()
+    .enumerate()
+    {
+        let e = solver::analyse(&exact, w, 0.0015, solver::IntegrationStatus::Completed).unwrap();
+        let f = solver::analyse(&fine, w, 0.0015, fine.status()).unwrap();
+        assert_eq!(e.extrema.len(), f.extrema.len(), "output {k}");
+        for (x, y) in e.extrema.iter().zip(&f.extrema) {
+            // RK4 at 2 µs: value errors ~1e-15 relative, time errors ~1e-12 s.
+            assert!((x.t - y.t).abs() < 1e-9, "output {k}: {} vs {}", x.t, y.t);
+            assert!((x.value - y.value).abs() < 1e-12, "output {k}");
+        }
+    }
+}
+
+#[test]
+fn lazy_exact_metrics_equal_the_full_polynomial_analysis() {
+    // evaluate_response_exact screens steps by their end values and builds the polynomial
+    // lazily; analyse() processes every step's full polynomial. Same grid, same arithmetic for
+    // the located events: results must agree to round-off.
+    for k in [5e4, 1.85e5, 1e6] {
+        for c in [3e3, 7.4e3, 2e4] {
+            let a = Gear {
+                k,
+                c,
+                ..Gear::default()
+            }
+            .state_matrix();
+            let spec = ResponseSpec::<8>::paper(PSI, ALPHA).unwrap();
+            let lazy = evaluate_response_exact(&a, &spec, &ExactSettings::default()).unwrap();
+            let traj =
+                solver::propagate_exact(&a, &spec.x0, 0.5, &ExactSettings::default()).unwrap();
+            let full = solver::analyse(
+                &traj,
+                &spec.output,
+                spec.band,
+                solver::IntegrationStatus::Completed,
+            )
+            .unwrap()
+            .metrics;
+            assert_eq!(lazy.extremum_count, full.extremum_count, "k={k} c={c}");
+            assert!((lazy.peak - full.peak).abs() < 1e-16);
+            assert!((lazy.peak_time - full.peak_time).abs() < 1e-12);
+            assert!((lazy.second_peak - full.second_peak).abs() < 1e-16);
+            let (ts_l, ts_f) = (lazy.settling_time(), full.settling_time());
+            assert_eq!(ts_l.is_some(), ts_f.is_some());
+            if let (Some(a), Some(b)) = (ts_l, ts_f) {
+                assert!((a - b).abs() < 1e-12, "k={k} c={c}: {a} vs {b}");
+            }
+        }
+    }
+}
