@@ -7,7 +7,7 @@ use crate::commands::{self, CliError};
 use crate::experiment::TimeHistory;
 use crate::hand::{GearParams, Layout};
 use crate::paper::{self, Case};
-use crate::report::svg::{LegendPosition, Plot, Series};
+use crate::report::svg::{ColourMap, HeatMap, LegendPosition, Plot, Scale, Series};
 use crate::report::table::{CaseRow, CaseTable, Comparison, ComparisonTable, Device, Pair};
 use crate::report::{self};
 use crate::study::{self, CaseResult, StudyResults};
@@ -144,7 +144,30 @@ fn print_tables(r: &StudyResults, out: &mut dyn Write) -> Result<(), CliError> {
         )
         .map_err(CliError::msg)?;
     }
+    for (name, c) in [("s1_dagger", Case::S1Dagger), ("s2_dagger", Case::S2Dagger)] {
+        if let Some(d) = v1_difference(r, name) {
+            writeln!(
+                out,
+                "tyre v1: {} differs from the default by at most {:.1} % of the default's max |v1|",
+                case(r, c).label,
+                100.0 * d
+            )
+            .map_err(CliError::msg)?;
+        }
+    }
     writeln!(out, "stability (default device): {}", r.stability.status).map_err(CliError::msg)
+}
+
+/// max_t |v₁(case) − v₁(default)| / max_t |v₁(default)| (v₁ = σ α: σ cancels).
+fn v1_difference(r: &StudyResults, name: &str) -> Option<f64> {
+    let base = history(r, "default")?.column("alpha")?;
+    let other = history(r, name)?.column("alpha")?;
+    let scale = base.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let diff = base
+        .iter()
+        .zip(&other)
+        .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+    (scale > 0.0).then(|| diff / scale)
 }
 
 fn write_json(r: &StudyResults, gear: &GearParams, path: &Path) -> Result<(), CliError> {
@@ -158,6 +181,10 @@ fn write_json(r: &StudyResults, gear: &GearParams, path: &Path) -> Result<(), Cl
     root.insert(
         "sweeps".into(),
         json!({ "t_s": r.sweep_s, "t_e": r.sweep_e, "psi_peak_e_removed": r.psi_peak_e_removed }),
+    );
+    root.insert(
+        "stability_map".into(),
+        serde_json::to_value(&r.stability_map).map_err(CliError::msg)?,
     );
     root.insert(
         "stability".into(),
@@ -318,5 +345,17 @@ fn write_figures(r: &StudyResults, gear: &GearParams, dir: &Path) -> Result<(), 
     if let Some(v) = r.stability.critical_speed {
         stab = stab.vline(v, Some("critical speed"));
     }
-    fig(stab, "stability.svg")
+    fig(stab, "stability.svg")?;
+    let m = &r.stability_map;
+    let map = HeatMap::new(m.speed.clone(), m.c.clone(), m.max_real_part.clone())
+        .title("Stability map: max Re λ over speed × device damping (default spring k)")
+        .x_label("V [m/s]")
+        .y_label("c [N m s/rad]")
+        .value_label("max Re λ [1/s]")
+        .y_scale(Scale::Log10)
+        .colour_map(ColourMap::Diverging { centre: 0.0 })
+        .contour(0.0, Some("stability boundary"))
+        .point(gear.V, case(r, Case::Default).c, "default device");
+    map.write_svg(&dir.join("stability_map.svg"))
+        .map_err(CliError::msg)
 }

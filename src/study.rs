@@ -122,6 +122,17 @@ pub struct StabilityScan {
     pub eigenvalues: Vec<[f64; 2]>,
 }
 
+/// max Re λ of the default layout over speed × device damping c.
+#[derive(Debug, Clone, Serialize)]
+pub struct StabilityMapData {
+    /// Speeds V [m/s] (columns).
+    pub speed: Vec<f64>,
+    /// Device damping c [N m s/rad] (rows).
+    pub c: Vec<f64>,
+    /// max Re λ [1/s] at (c[i], speed[j]), row-major at i · speed.len() + j.
+    pub max_real_part: Vec<f64>,
+}
+
 /// Everything `reproduce` computes.
 #[derive(Debug, Clone, Serialize)]
 pub struct StudyResults {
@@ -135,6 +146,8 @@ pub struct StudyResults {
     pub psi_peak_e_removed: f64,
     /// Stability of the default system over speed.
     pub stability: StabilityScan,
+    /// Stability of the default layout over speed × device damping.
+    pub stability_map: StabilityMapData,
     /// The settling band half-width used [rad].
     pub band: f64,
     /// Time histories for the figures, by name (`psi_default`, ..., `ts_0.5`, ...).
@@ -253,6 +266,11 @@ pub fn reproduce(
 
     progress("stability scan");
     let stability = stability_scan(&default_gear, Layout::Default, (1.0, 150.0))?;
+    let speed: Vec<f64> = (0..40).map(|i| 5.0 + 145.0 * i as f64 / 39.0).collect();
+    let c: Vec<f64> = (0..30)
+        .map(|i| 10f64.powf(2.5 + 2.5 * i as f64 / 29.0))
+        .collect();
+    let stability_map = stability_map(&default_gear, Layout::Default, &c, &speed)?;
 
     Ok(StudyResults {
         cases,
@@ -260,6 +278,7 @@ pub fn reproduce(
         sweep_e,
         psi_peak_e_removed,
         stability,
+        stability_map,
         band,
         histories,
     })
@@ -375,6 +394,48 @@ pub fn stability_scan(
     let model =
         fokker::build(gear, layout, fokker::Backend::Hand).map_err(StudyError::Stability)?;
     crate::with_gear_model!(&model, m => scan_model(m, gear, range))
+}
+
+/// max Re λ of `layout` over device damping `c` × speed `speed` (other parameters of `gear`).
+pub fn stability_map(
+    gear: &GearParams,
+    layout: Layout,
+    c: &[f64],
+    speed: &[f64],
+) -> Result<StabilityMapData, StudyError> {
+    if let Some(bad) = c
+        .iter()
+        .chain(speed)
+        .find(|v| !(v.is_finite() && **v > 0.0))
+    {
+        return Err(StudyError::Stability(format!(
+            "stability map: damping and speed values must be positive, got {bad}"
+        )));
+    }
+    let model =
+        fokker::build(gear, layout, fokker::Backend::default()).map_err(StudyError::Stability)?;
+    crate::with_gear_model!(&model, m => map_model(m, gear, c, speed))
+}
+
+fn map_model<const N: usize, M: GearBuild + LinearModel<N>>(
+    _m: &M,
+    gear: &GearParams,
+    c: &[f64],
+    speed: &[f64],
+) -> Result<StabilityMapData, StudyError> {
+    let a_of = |c: f64, v: f64| -> SMatrix<f64, N, N> {
+        // Inputs were checked positive, so the model builds; a NaN matrix would be reported.
+        M::build(&GearParams { c, V: v, ..*gear })
+            .map(|m| m.state_matrix())
+            .unwrap_or_else(|_| SMatrix::from_element(f64::NAN))
+    };
+    let map = stability::stability_map(a_of, c, speed)
+        .map_err(|e| StudyError::Stability(e.to_string()))?;
+    Ok(StabilityMapData {
+        speed: map.p2,
+        c: map.p1,
+        max_real_part: map.max_real_part,
+    })
 }
 
 fn scan_model<const N: usize, M: GearBuild + LinearModel<N>>(
