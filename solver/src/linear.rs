@@ -209,6 +209,15 @@ impl<const N: usize> ExactPropagator<N> {
         })
     }
 
+    /// [`Self::new`] with the state matrix of a linear model.
+    pub fn from_model<M: crate::LinearModel<N> + ?Sized>(
+        model: &M,
+        window: f64,
+        settings: &ExactSettings,
+    ) -> Result<Self, SolverError> {
+        Self::new(&model.state_matrix(), window, settings)
+    }
+
     /// The state matrix A.
     pub fn state_matrix(&self) -> &SMatrix<f64, N, N> {
         &self.a
@@ -238,7 +247,8 @@ impl<const N: usize> ExactPropagator<N> {
     pub(crate) fn output_rows(&self, weights: &SVector<f64, N>) -> OutputRows<N> {
         let mut w = SVector::<f64, N>::zeros();
         let mut rows = OutputRows {
-            wt: [[0.0; MAX_COEFFS]; N],
+            w: [[0.0; N]; MAX_COEFFS],
+            w3: SMatrix::zeros(),
             len: self.degree + 1,
         };
         let bt = self.b.transpose() * self.h;
@@ -248,8 +258,9 @@ impl<const N: usize> ExactPropagator<N> {
             } else {
                 (bt * w) / j as f64
             };
-            for i in 0..N {
-                rows.wt[i][j] = w[i];
+            rows.w[j].copy_from_slice(w.as_slice());
+            if j < 3 {
+                rows.w3.set_row(j, &w.transpose());
             }
         }
         rows
@@ -375,11 +386,13 @@ impl<const N: usize> ExactPropagator<N> {
     }
 }
 
-/// The output rows wⱼ stored by state component (`wt[i][j]` = (wⱼ)ᵢ), so that the coefficient
-/// vector (wⱼ·z)ⱼ is a sum of N contiguous axpys, which vectorises.
+/// The output rows wⱼ of y(t_k + θh) = Σⱼ (wⱼ·z_k) θʲ, as plain arrays for a tight dot-product
+/// loop.
 #[derive(Debug, Clone)]
 pub(crate) struct OutputRows<const N: usize> {
-    wt: [[f64; MAX_COEFFS]; N],
+    w: [[f64; N]; MAX_COEFFS],
+    /// w₀, w₁, w₂ as the rows of a 3 × N matrix, for the per-step end values.
+    w3: SMatrix<f64, 3, N>,
     len: usize,
 }
 
@@ -388,11 +401,20 @@ impl<const N: usize> OutputRows<N> {
     #[inline]
     pub(crate) fn coeffs(&self, z: &SVector<f64, N>) -> [f64; MAX_COEFFS] {
         let mut c = [0.0; MAX_COEFFS];
-        let len = self.len;
-        for (col, &zi) in self.wt.iter().zip(z.iter()) {
-            for (cj, wj) in c[..len].iter_mut().zip(&col[..len]) {
-                *cj += wj * zi;
+        let z: &[f64; N] = &z.data.0[0];
+        for (cj, row) in c[..self.len].iter_mut().zip(&self.w[..self.len]) {
+            // Two partial sums halve the dependency chain of the N products.
+            let (mut even, mut odd) = (0.0, 0.0);
+            let mut i = 0;
+            while i + 1 < N {
+                even += row[i] * z[i];
+                odd += row[i + 1] * z[i + 1];
+                i += 2;
             }
+            if i < N {
+                even += row[i] * z[i];
+            }
+            *cj = even + odd;
         }
         c
     }
@@ -400,12 +422,7 @@ impl<const N: usize> OutputRows<N> {
     /// (w₀·z, w₁·z, w₂·z): y, dy/dθ and ½ d²y/dθ² at the step start.
     #[inline]
     pub(crate) fn first3(&self, z: &SVector<f64, N>) -> [f64; 3] {
-        let mut c = [0.0; 4];
-        for (col, &zi) in self.wt.iter().zip(z.iter()) {
-            for (cj, wj) in c.iter_mut().zip(&col[..4]) {
-                *cj += wj * zi;
-            }
-        }
+        let c = self.w3 * z;
         [c[0], c[1], c[2]]
     }
 }

@@ -297,13 +297,13 @@ impl MetricsAccumulator {
 
     /// Band bookkeeping on a piece [a, b] of the step on which y is monotone, with y(a) = ya
     /// and y(b) = yb; the polynomial is only needed (and built) if the piece crosses the band.
-    fn band_piece<F: FnOnce() -> OutputSegment>(
+    fn band_piece<F: Fn() -> OutputSegment>(
         &mut self,
         t0: f64,
         h: f64,
         (a, b): (f64, f64),
         (ya, yb): (f64, f64),
-        poly: F,
+        poly: &F,
     ) {
         if yb.abs() > self.band {
             self.last_outside = Some(t0 + b * h);
@@ -362,7 +362,6 @@ impl MetricsAccumulator {
             || flips(self.slope_sign, end.dy);
         let mut ext = [(0.0, 0.0); 2];
         let mut n_ext = 0;
-        let mut built: Option<OutputSegment> = None;
         let boundary_flip = flips(self.slope_sign, start.dy);
         if needs_roots {
             let p = poly();
@@ -381,16 +380,32 @@ impl MetricsAccumulator {
             if !y_prime_bounded_away {
                 self.locate_extrema(&p, t0, h, start, end, inflects, &mut ext, &mut n_ext);
             }
-            built = Some(p);
+            self.band_pieces(t0, h, start, end, &ext[..n_ext], || p);
+            return self.finish_step(t0, h, end);
         }
-        // Pieces on which y is monotone: between consecutive extrema.
+        self.band_pieces(t0, h, start, end, &[], poly);
+        self.finish_step(t0, h, end);
+    }
+
+    /// Band bookkeeping on the pieces between consecutive extrema (θ, y) of the step.
+    fn band_pieces<F: Fn() -> OutputSegment>(
+        &mut self,
+        t0: f64,
+        h: f64,
+        start: StepEnd,
+        end: StepEnd,
+        ext: &[(f64, f64)],
+        poly: F,
+    ) {
         let (mut a, mut ya) = (0.0, start.y);
-        let get = || built.unwrap_or_else(&poly);
-        for &(theta, y) in &ext[..n_ext] {
-            self.band_piece(t0, h, (a, theta), (ya, y), get);
+        for &(theta, y) in ext {
+            self.band_piece(t0, h, (a, theta), (ya, y), &poly);
             (a, ya) = (theta, y);
         }
-        self.band_piece(t0, h, (a, 1.0), (ya, end.y), get);
+        self.band_piece(t0, h, (a, 1.0), (ya, end.y), &poly);
+    }
+
+    fn finish_step(&mut self, t0: f64, h: f64, end: StepEnd) {
         self.final_value = end.y;
         self.final_outside = end.y.abs() > self.band;
         self.t_end = t0 + h;

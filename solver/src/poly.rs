@@ -10,7 +10,7 @@
 /// The largest number of coefficients an [`OutputSegment`] holds (degree + 1).
 pub const MAX_COEFFS: usize = 40;
 
-/// A scalar output y = c·x on one step, as y(t₀ + θh) = Σⱼ coeffs[j] θʲ for θ ∈ [0, 1].
+/// A scalar output y = c·x on one step, as y(t₀ + θh) = Σⱼ `coeffs[j]` θʲ for θ ∈ [0, 1].
 #[derive(Debug, Clone, Copy)]
 pub struct OutputSegment {
     t0: f64,

@@ -356,19 +356,19 @@ pub struct StabilityMap {
     pub p1: Vec<f64>,
     /// Values of the second parameter (columns).
     pub p2: Vec<f64>,
-    /// max Re λ at (p1[i], p2[j]), stored row-major at i · p2.len() + j, 1/s.
+    /// max Re λ at (`p1[i]`, `p2[j]`), stored row-major at i · p2.len() + j, 1/s.
     pub max_real_part: Vec<f64>,
-    /// Minimum damping ratio at (p1[i], p2[j]), same layout.
+    /// Minimum damping ratio at (`p1[i]`, `p2[j]`), same layout.
     pub min_damping_ratio: Vec<f64>,
 }
 
 impl StabilityMap {
-    /// max Re λ at (p1[i], p2[j]).
+    /// max Re λ at (`p1[i]`, `p2[j]`).
     pub fn max_real_part_at(&self, i: usize, j: usize) -> Option<f64> {
         self.index(i, j).map(|k| self.max_real_part[k])
     }
 
-    /// Minimum damping ratio at (p1[i], p2[j]).
+    /// Minimum damping ratio at (`p1[i]`, `p2[j]`).
     pub fn min_damping_ratio_at(&self, i: usize, j: usize) -> Option<f64> {
         self.index(i, j).map(|k| self.min_damping_ratio[k])
     }

@@ -25,7 +25,7 @@ pub use rk4::{Rk4Settings, integrate_rk4, run_rk4};
 /// Number of polynomial coefficients per step of a [`Segment`] (degree 4 + 1).
 pub const SEGMENT_COEFFS: usize = 5;
 
-/// The dense solution on one step [t₀, t₀ + h]: x(t₀ + θh) = Σⱼ coeffs[j] θʲ, θ ∈ [0, 1].
+/// The dense solution on one step [t₀, t₀ + h]: x(t₀ + θh) = Σⱼ `coeffs[j]` θʲ, θ ∈ [0, 1].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Segment<const N: usize> {
     /// Start of the step, s.
