@@ -501,3 +501,27 @@ impl<const N: usize> DenseOutput<N> for ExactTrajectory<N> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn taylor_degree_is_the_smallest_below_round_off() {
+        // Independent check of the stopping rule θ^{m+1}/(m+1)! · e^θ ≤ ε/4 at θ = 1:
+        // 1/19! · e = 2.2e-17 ≤ 5.6e-17 but 1/18! · e = 4.2e-16 > 5.6e-17, so m = 18.
+        assert_eq!(taylor_degree(1.0), 18);
+        assert_eq!(taylor_degree(0.0), 0);
+        for theta in [0.1, 0.5, 1.0, 2.0, 4.0] {
+            let m = taylor_degree(theta);
+            let tail =
+                |m: usize| (1..=m + 1).fold(1.0, |acc, j| acc * theta / j as f64) * theta.exp();
+            assert!(tail(m) <= 0.25 * f64::EPSILON, "θ = {theta}, m = {m}");
+            assert!(
+                m == 0 || tail(m - 1) > 0.25 * f64::EPSILON,
+                "θ = {theta}, m = {m}"
+            );
+            assert!(m < MAX_COEFFS);
+        }
+    }
+}

@@ -146,3 +146,26 @@ fn lazy_exact_metrics_equal_the_full_polynomial_analysis() {
         }
     }
 }
+
+#[test]
+fn metrics_do_not_depend_on_the_exact_grid() {
+    // θ_max from 0.25 to 4 changes the grid 16-fold and the Taylor degree from ~11 to ~34; the
+    // response is the same function, so the metrics must agree to round-off (1e-15 rad on
+    // values; times are simple roots, 1e-12 s).
+    let a = Gear::default().state_matrix();
+    let spec = ResponseSpec::<8>::paper(PSI, ALPHA).unwrap();
+    let reference = evaluate_response_exact(&a, &spec, &ExactSettings::default()).unwrap();
+    for theta in [0.25, 0.5, 2.0, 4.0] {
+        let s = ExactSettings::builder()
+            .max_step_norm(theta)
+            .build()
+            .unwrap();
+        let m = evaluate_response_exact(&a, &spec, &s).unwrap();
+        assert_eq!(m.extremum_count, reference.extremum_count, "θ = {theta}");
+        assert!((m.peak - reference.peak).abs() < 1e-15, "θ = {theta}");
+        assert!((m.second_peak - reference.second_peak).abs() < 1e-15);
+        assert!((m.peak_time - reference.peak_time).abs() < 1e-12);
+        let dt = m.settling_time().unwrap() - reference.settling_time().unwrap();
+        assert!(dt.abs() < 1e-12, "θ = {theta}: {dt}");
+    }
+}
