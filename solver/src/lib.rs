@@ -13,6 +13,30 @@
 //!
 //! The state dimension `N` is a const generic throughout (`SVector<f64, N>`), so the stepping
 //! loops run on the stack and allocate nothing.
+//!
+//! ## Example
+//! The response metrics of a damped 10 Hz oscillator x″ + 2ζω x′ + ω² x = 0, started with
+//! x′(0) = 1, by exact propagation:
+//!
+//! ```
+//! use nalgebra::{SMatrix, SVector};
+//! use solver::{ExactSettings, ResponseSpec, Settling, evaluate_response_exact};
+//!
+//! let (w, z) = (2.0 * std::f64::consts::PI * 10.0, 0.1);
+//! let a = SMatrix::<f64, 2, 2>::new(0.0, 1.0, -w * w, -2.0 * z * w);
+//! let spec = ResponseSpec {
+//!     x0: SVector::<f64, 2>::new(0.0, 1.0),
+//!     output: SVector::<f64, 2>::new(1.0, 0.0), // y = x
+//!     window: 0.5,
+//!     band: 0.0015,
+//! };
+//! let m = evaluate_response_exact(&a, &spec, &ExactSettings::default())?;
+//! // The first extremum is at ω_d t = arccos ζ.
+//! let t1 = z.acos() / (w * (1.0 - z * z).sqrt());
+//! assert!((m.peak_time - t1).abs() < 1e-10);
+//! assert!(matches!(m.settling, Settling::Settled { .. }));
+//! # Ok::<(), solver::SolverError>(())
+//! ```
 #![warn(missing_docs)]
 
 pub mod error;

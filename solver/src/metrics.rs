@@ -156,7 +156,8 @@ pub enum Settling {
         /// The last band crossing, s.
         time: f64,
     },
-    /// |y| > b at the end of the window: no settling time within it.
+    /// |y| > b at the end of the window: no settling time within it (also reported when the
+    /// integration stopped before its first step).
     NotSettled,
 }
 
@@ -477,7 +478,9 @@ impl MetricsAccumulator {
         if self.started {
             self.peak_candidate(t_end, y_end);
         }
-        let settling = if self.final_outside {
+        // With no step at all (a step budget spent before the first accepted step) nothing is
+        // known about the band: report it as not settled rather than "always within".
+        let settling = if self.final_outside || !self.started {
             Settling::NotSettled
         } else {
             match self.last_outside {
