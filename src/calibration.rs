@@ -17,7 +17,10 @@
 use crate::experiment::Experiment;
 use crate::hand::{GearParams, Layout};
 use crate::paper::{self, Case, Reported};
-use solver::optimise::{self, LeastSquaresSettings, OptimError, Residuals, Space, Variable};
+use solver::optimise::{
+    self, LeastSquaresSettings, OptimError, PatternSearchSettings, PollMode, Residuals, Space,
+    Variable,
+};
 
 /// A parameter to identify, with MODEL.md's physical bounds.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -308,6 +311,23 @@ impl Default for CalibrationSettings {
             least_squares: LeastSquaresSettings::default(),
         }
     }
+}
+
+/// Least-squares settings with a global start: pattern search with a complete poll, initial
+/// mesh 0.02 (of each unknown's log range), mesh tolerance 1e-7 and at most `evaluations`
+/// misfit evaluations, then Levenberg–Marquardt with 2 · `evaluations` in all.
+pub fn global_settings(evaluations: usize) -> Result<LeastSquaresSettings, OptimError> {
+    let pattern = PatternSearchSettings::builder()
+        .initial_mesh_size(0.02)
+        .mesh_tolerance(1e-7)
+        .max_evaluations(evaluations)
+        .max_iterations(evaluations)
+        .poll(PollMode::Complete)
+        .build()?;
+    LeastSquaresSettings::builder()
+        .global_start(pattern)
+        .max_evaluations(2 * evaluations.max(1000))
+        .build()
 }
 
 /// The outcome of [`calibrate`].

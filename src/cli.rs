@@ -148,9 +148,13 @@ pub struct CalibrateArgs {
     /// Parameter options (the start of the identification).
     #[command(flatten)]
     pub params: ParamArgs,
-    /// Write the identified parameter set to this JSON file.
+    /// Write the identified parameter set to this JSON file (readable by `--params`).
     #[arg(long, value_name = "FILE")]
     pub write: Option<PathBuf>,
+    /// Start with a global pattern search (complete poll, initial mesh 0.02 of each log
+    /// range) of at most N misfit evaluations before the Levenberg–Marquardt steps.
+    #[arg(long, value_name = "N")]
+    pub global: Option<usize>,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,

@@ -374,7 +374,10 @@ fn nominal_modes(eigenvalues: &[[f64; 2]]) -> Vec<(f64, f64, f64)> {
 pub fn calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let start = gear_params(&a.params, Layout::Default)?;
     let exp = experiment(&a.params)?;
-    let settings = CalibrationSettings::default();
+    let mut settings = CalibrationSettings::default();
+    if let Some(n) = a.global {
+        settings.least_squares = calibration::global_settings(n).map_err(CliError::msg)?;
+    }
     let c = calibration::calibrate(&start, &exp, &settings).map_err(CliError::msg)?;
     let fits_json = |fits: &[calibration::Fit]| {
         fits.iter()
