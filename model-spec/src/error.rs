@@ -59,7 +59,7 @@ pub enum SpecError {
         origin: Origin,
     },
     /// A derived parameter uses itself or one defined after it.
-    #[error("derived parameter `{name}` uses `{uses}`, which is not defined before it")]
+    #[error("derived parameter `{name}` uses {}", if name == uses { "itself".to_string() } else { format!("`{uses}`, which is defined after it") })]
     DerivedOrder {
         /// The derived parameter.
         name: String,
@@ -97,7 +97,7 @@ pub enum SpecError {
         origin: Origin,
     },
     /// A tyre has no speed: its relaxation equation σ α̇ + V α = … needs one.
-    #[error("tyre `{state}` has no speed (add `speed V;`)")]
+    #[error("tyre `{state}` has no speed (add `speed <expression>`)")]
     TyreWithoutSpeed {
         /// The tyre's state name.
         state: String,
