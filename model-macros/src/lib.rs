@@ -28,9 +28,23 @@ pub fn model(input: TokenStream) -> TokenStream {
     let input = proc_macro2::TokenStream::from(input);
     let out = ast::parse(input)
         .and_then(|m| valid::check(&m).map(|r| (m, r)))
-        .map(|(m, r)| expand::expand(&m, &r));
+        .map(|(m, r)| {
+            let tokens = expand::expand(&m, &r);
+            dump(&m.ident.to_string(), &tokens);
+            tokens
+        });
     match out {
         Ok(tokens) => tokens.into(),
         Err(e) => e.into_compile_error().into(),
+    }
+}
+
+/// With `SHIMMY_MODEL_DUMP=<dir>` set at compile time, writes each model's expansion to
+/// `<dir>/<Model>.rs` (for measuring the generated code; run `rustfmt` on it to read it).
+fn dump(name: &str, tokens: &proc_macro2::TokenStream) {
+    if let Some(dir) = std::env::var_os("SHIMMY_MODEL_DUMP") {
+        let path = std::path::Path::new(&dir).join(format!("{name}.rs"));
+        // A failed debug dump must not fail the build.
+        let _ = std::fs::write(path, tokens.to_string());
     }
 }

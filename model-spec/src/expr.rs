@@ -125,7 +125,7 @@ impl Coef {
     }
 
     /// The sum.
-    pub fn add(self, o: Coef) -> Coef {
+    pub fn plus(self, o: Coef) -> Coef {
         match (self, o) {
             (Coef::Rat(a, b), Coef::Rat(c, d)) => Coef::rat(
                 a as i128 * d as i128 + c as i128 * b as i128,
@@ -136,7 +136,7 @@ impl Coef {
     }
 
     /// The product.
-    pub fn mul(self, o: Coef) -> Coef {
+    pub fn times(self, o: Coef) -> Coef {
         match (self, o) {
             (Coef::Rat(a, b), Coef::Rat(c, d)) => {
                 Coef::rat(a as i128 * c as i128, b as i128 * d as i128)
@@ -146,7 +146,7 @@ impl Coef {
     }
 
     /// The negation.
-    pub fn neg(self) -> Coef {
+    pub fn negated(self) -> Coef {
         match self {
             Coef::Rat(n, d) => Coef::Rat(-n, d),
             Coef::Float(x) => Coef::Float(-x),
@@ -166,7 +166,7 @@ impl Coef {
         let mut r = Coef::ONE;
         let b = if n < 0 { self.inv() } else { self };
         for _ in 0..n.unsigned_abs() {
-            r = r.mul(b);
+            r = r.times(b);
         }
         r
     }
@@ -275,7 +275,7 @@ impl Expr {
         let mut out: Vec<Term> = Vec::with_capacity(terms.len());
         for t in terms {
             match out.last_mut() {
-                Some(last) if last.mono == t.mono => last.coef = last.coef.add(t.coef),
+                Some(last) if last.mono == t.mono => last.coef = last.coef.plus(t.coef),
                 _ => {
                     if let Some(last) = out.last()
                         && last.coef.is_zero()
@@ -388,7 +388,7 @@ impl Expr {
                     j += 1;
                 }
                 Ordering::Equal => {
-                    let c = a[i].coef.add(b[j].coef);
+                    let c = a[i].coef.plus(b[j].coef);
                     if !c.is_zero() {
                         out.push(Term {
                             mono: a[i].mono.clone(),
@@ -437,7 +437,7 @@ impl Expr {
                 .iter()
                 .map(|t| Term {
                     mono: t.mono.clone(),
-                    coef: t.coef.mul(c),
+                    coef: t.coef.times(c),
                 })
                 .filter(|t| !t.coef.is_zero())
                 .collect(),
@@ -492,7 +492,7 @@ impl Expr {
         for a in self.0.iter() {
             for b in o.0.iter() {
                 let mono = mono_mul(&a.mono, &b.mono);
-                let coef = a.coef.mul(b.coef);
+                let coef = a.coef.times(b.coef);
                 let e = Expr::normal_term(coef, mono);
                 if e.0.len() == 1 {
                     plain.push(e.0[0].clone());
@@ -701,7 +701,7 @@ impl Expr {
                 } else {
                     rest[k].1 = e - 1;
                 }
-                let base = Expr::normal_term(t.coef.mul(Coef::int(*e as i64)), rest);
+                let base = Expr::normal_term(t.coef.times(Coef::int(*e as i64)), rest);
                 parts.push(base.mul(&da));
             }
         }
@@ -759,7 +759,7 @@ impl Expr {
             } else {
                 out.push_str(if neg { " - " } else { " + " });
             }
-            let c = if neg { t.coef.neg() } else { t.coef };
+            let c = if neg { t.coef.negated() } else { t.coef };
             write_term(out, c, &t.mono, name, rust);
         }
     }

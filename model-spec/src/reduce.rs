@@ -140,6 +140,8 @@ fn order_present(eqs: &[Expr], n: usize) -> (Vec<bool>, Vec<bool>, Vec<BTreeSet<
 
 /// Solves A X = B by Gaussian elimination with partial pivoting (A is n×n, B is n×m).
 /// Returns `None` when a pivot is below 1e-13 times the largest entry of A (singular).
+// Index loops read like the textbook elimination they implement.
+#[allow(clippy::needless_range_loop)]
 pub fn solve_dense(mut a: Vec<Vec<f64>>, mut b: Vec<Vec<f64>>) -> Option<Vec<Vec<f64>>> {
     let n = a.len();
     let scale = a.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
@@ -198,7 +200,7 @@ fn det(m: &[Vec<Expr>]) -> Expr {
                     })
                     .collect();
                 let t = top.mul(&det(&minor));
-                terms.push(if j % 2 == 0 { t } else { t.neg() });
+                terms.push(if j.is_multiple_of(2) { t } else { t.neg() });
             }
             Expr::sum(terms)
         }
@@ -223,7 +225,11 @@ fn cofactor(m: &[Vec<Expr>], i: usize, j: usize) -> Expr {
     } else {
         det(&minor)
     };
-    if (i + j) % 2 == 0 { d } else { d.neg() }
+    if (i + j).is_multiple_of(2) {
+        d
+    } else {
+        d.neg()
+    }
 }
 
 fn find(parent: &mut [usize], i: usize) -> usize {
