@@ -381,11 +381,12 @@ pub fn expand(model: &Model, red: &Reduced) -> TokenStream {
                     #(#sets)*
                 }));
             } else {
-                let jm = b
+                let jm: Vec<_> = b
                     .matrix
                     .iter()
                     .flatten()
-                    .map(|e| code(e, &|s| names.runtime(s)));
+                    .map(|e| consts.split(e, &names))
+                    .collect();
                 stmts.push(quote!({
                     let r = ::nalgebra::SVector::<f64, #m>::from_column_slice(&[#(#rs),*]);
                     let jm = ::nalgebra::SMatrix::<f64, #m, #m>::from_row_slice(&[#(#jm),*]);
