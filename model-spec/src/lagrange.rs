@@ -586,6 +586,25 @@ impl System {
         v
     }
 
+    /// Parses and resolves an expression over this system's names (parameters, derived
+    /// parameters, coordinates with `dot(..)`/`ddot(..)`, `t`), e.g. to compare derived
+    /// equations with ones typed by hand.
+    pub fn expr(&self, text: &str) -> Result<Expr, SpecError> {
+        let mut names = HashMap::new();
+        for (i, p) in self.params.iter().enumerate() {
+            names.insert(p.name.clone(), Sym::Param(i as u32));
+        }
+        for (i, c) in self.coords.iter().enumerate() {
+            names.insert(c.name.clone(), Sym::Coord(i as u32, 0));
+        }
+        let r = Resolver {
+            names,
+            params: self.params.iter().map(|p| p.name.clone()).collect(),
+            coords: self.coords.iter().map(|c| c.name.clone()).collect(),
+        };
+        r.resolve(&SpecExpr::parse(text, Origin::default())?, Ctx::Any)
+    }
+
     /// The default base-parameter values.
     pub fn defaults(&self) -> Vec<f64> {
         self.params[..self.n_base]

@@ -258,3 +258,56 @@ fn state_counts_follow_the_device() {
     );
     assert!(s2.is_linear());
 }
+
+/// MODEL.md's equations 6–10 typed as text (eq 6 with F_d = k_ψ (ψ − ε), eq 9 multiplied
+/// by −1, eq 10 with F_d = b ε̈ + c ε̇ + k ε written as the node equation of ε).
+fn typed_equations(inerter: bool) -> [(&'static str, String); 5] {
+    let device = if inerter {
+        "b*ddot(eps) + c*dot(eps) + k*eps"
+    } else {
+        "c*dot(eps) + k*eps"
+    };
+    [
+        (
+            "psi",
+            "I_psi_tot*ddot(psi) + m1*e*f_a*ddot(eta) + c_psi*dot(psi) - 2*I_yb*Omega*(f_a1*dot(eta) + dot(phi)) \
+             + k_psi*(psi - eps) + 2*(e*C_Fa + C_Ma)*alpha"
+                .into(),
+        ),
+        (
+            "eta",
+            "(m_f + I_phi*f_a1^2)*ddot(eta) + m1*e*f_a*ddot(psi) + I_phi*f_a1*ddot(phi) + 2*I_yb*Omega*f_a1*dot(psi) \
+             + 2*m_f*zeta_n*tau1*dot(eta) + tau1^2*m_f*eta + 2*C_Fa*(f_a + r*f_a1)*alpha \
+             + 1/2*k_v*s^2*f_a1*(f_a1*eta + phi)"
+                .into(),
+        ),
+        (
+            "phi",
+            "I_phi*(ddot(phi) + f_a1*ddot(eta)) + 2*I_yb*Omega*dot(psi) + c_phi*dot(phi) + k_phi*phi \
+             + 2*r*C_Fa*alpha + 1/2*k_v*s^2*(f_a1*eta + phi)"
+                .into(),
+        ),
+        ("alpha", "-(-sigma*dot(alpha) + V*(psi - alpha) + (f_a + r*f_a1)*dot(eta) + r*dot(phi) + (e - a)*dot(psi))".into()),
+        ("eps", format!("{device} - k_psi*(psi - eps)")),
+    ]
+}
+
+#[test]
+fn lagrange_equations_equal_model_md_symbolically() {
+    for inerter in [false, true] {
+        let sys = System::build(&fokker(inerter)).unwrap();
+        let eqs = sys.equations();
+        for (coord, text) in typed_equations(inerter) {
+            let i = sys.coords.iter().position(|c| c.name == coord).unwrap();
+            let typed = sys.expr(&text).unwrap();
+            let diff = eqs[i].sub(&typed);
+            // Canonical forms: equal polynomials are structurally equal, so the difference is
+            // exactly zero, term by term.
+            assert!(
+                diff.is_zero(),
+                "equation of {coord}: derived − MODEL.md = {}",
+                diff.to_text(&|s| sys.sym_name(s))
+            );
+        }
+    }
+}
