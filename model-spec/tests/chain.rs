@@ -75,30 +75,21 @@ fn chain_of_100_masses_with_inerters_matches_hand_matrices() {
             0.0
         }
     };
-    let pos = |i: usize| {
-        red.states
-            .iter()
-            .position(|s| s.name == format!("x{i}"))
-            .unwrap()
-    };
-    let vel = |i: usize| {
-        red.states
-            .iter()
-            .position(|s| s.name == format!("d_x{i}"))
-            .unwrap()
-    };
+    let index = |name: String| red.states.iter().position(|s| s.name == name).unwrap();
+    let pos: Vec<usize> = (0..n).map(|i| index(format!("x{i}"))).collect();
+    let vel: Vec<usize> = (0..n).map(|i| index(format!("d_x{i}"))).collect();
     for i in 0..n {
-        assert_eq!(a[pos(i)][vel(i)], 1.0);
+        assert_eq!(a[pos[i]][vel[i]], 1.0);
         for j in 0..n {
             // (M A_acc)_{ij} = Σ_l M_il A[vel(l)][pos(j)] must be −K_ij.
-            let ma: f64 = (0..n).map(|l| mass(i, l) * a[vel(l)][pos(j)]).sum();
+            let ma: f64 = (0..n).map(|l| mass(i, l) * a[vel[l]][pos[j]]).sum();
             // LU rounding on a well-conditioned (diagonally dominant) tridiagonal matrix.
             assert!(
                 (ma + stiff(i, j)).abs() < 1e-10,
                 "({i},{j}): {ma} vs {}",
                 -stiff(i, j)
             );
-            assert_eq!(a[vel(i)][vel(j)], 0.0);
+            assert_eq!(a[vel[i]][vel[j]], 0.0);
         }
     }
 }
