@@ -6,7 +6,6 @@
 
 use model_macros::model;
 use nalgebra::{SMatrix, SVector};
-use solver::OdeModel;
 
 model! {
     /// Five masses, neighbours joined by springs and inerters, each sprung to ground.

@@ -6,14 +6,15 @@
 //! Lagrange-derived equations of motion as compiled Rust. The spec language is documented in
 //! the workspace README ("The spec language").
 //!
-//! Layout (after thiserror's): [`ast`](crate) parses the input into a `model_spec::Spec`
-//! with spans, `valid` derives and checks it (typed errors become `syn::Error`s at the
+//! Layout (after thiserror's): `ast` parses the input into a `model_spec::Spec` with the
+//! span of every item, `valid` derives and checks it (typed errors become `syn::Error`s at the
 //! offending token), `expand` emits the items with `quote!`. Nothing here is specific to one
 //! model.
 //!
 //! The generated code uses fully qualified paths into `::nalgebra`, `::solver` and
 //! `::model_spec::runtime`: the crate invoking `model!` must depend on `nalgebra`, `solver`
 //! and `model-spec`.
+#![warn(missing_docs)]
 
 mod ast;
 mod expand;
