@@ -750,17 +750,50 @@ impl Expr {
             out.push_str(if rust { "0.0" } else { "0" });
             return;
         }
-        for (i, t) in self.0.iter().enumerate() {
-            let neg = t.coef.is_negative();
-            if i == 0 {
-                if neg {
-                    out.push('-');
+        // Terms sharing a denominator (a product of groups) print as one fraction:
+        // a/D + b/D → (a + b)/D.
+        let mut buckets: Vec<(Mono, Vec<Term>)> = Vec::new();
+        for t in self.0.iter() {
+            let (den, rest): (Mono, Mono) = t
+                .mono
+                .iter()
+                .cloned()
+                .partition(|(a, e)| matches!(a, Atom::Group(_)) && *e < 0);
+            let term = Term {
+                mono: rest,
+                coef: t.coef,
+            };
+            match buckets.iter_mut().find(|(d, _)| *d == den) {
+                Some((_, ts)) => ts.push(term),
+                None => buckets.push((den, vec![term])),
+            }
+        }
+        for (i, (den, terms)) in buckets.iter().enumerate() {
+            if den.is_empty() || terms.len() == 1 {
+                for (k, t) in terms.iter().enumerate() {
+                    let mono = if den.is_empty() {
+                        t.mono.clone()
+                    } else {
+                        mono_mul(&t.mono, den)
+                    };
+                    write_signed(out, i == 0 && k == 0, t.coef, &mono, name, rust);
                 }
             } else {
-                out.push_str(if neg { " - " } else { " + " });
+                out.push_str(if i == 0 { "" } else { " + " });
+                out.push('(');
+                Expr::from_sorted(terms.clone()).write(out, name, rust);
+                out.push(')');
+                out.push_str(if rust { " / " } else { "/" });
+                let factors: Vec<(&Atom, i32)> = den.iter().map(|(a, e)| (a, -e)).collect();
+                let paren = factors.len() > 1 || factors[0].1 != 1;
+                if paren {
+                    out.push('(');
+                }
+                write_factors(out, &factors, name, rust);
+                if paren {
+                    out.push(')');
+                }
             }
-            let c = if neg { t.coef.negated() } else { t.coef };
-            write_term(out, c, &t.mono, name, rust);
         }
     }
 
@@ -777,6 +810,25 @@ impl Expr {
         self.write(&mut s, name, true);
         s
     }
+}
+
+fn write_signed(
+    out: &mut String,
+    first: bool,
+    c: Coef,
+    mono: &Mono,
+    name: &impl Fn(&Sym) -> String,
+    rust: bool,
+) {
+    let neg = c.is_negative();
+    if first {
+        if neg {
+            out.push('-');
+        }
+    } else {
+        out.push_str(if neg { " - " } else { " + " });
+    }
+    write_term(out, if neg { c.negated() } else { c }, mono, name, rust);
 }
 
 fn write_atom(out: &mut String, a: &Atom, name: &impl Fn(&Sym) -> String, rust: bool) {
