@@ -750,15 +750,11 @@ impl Expr {
             out.push_str(if rust { "0.0" } else { "0" });
             return;
         }
-        // Terms sharing a denominator (a product of groups) print as one fraction:
-        // a/D + b/D → (a + b)/D.
+        // Terms sharing a denominator (the product of their negative powers) print as one
+        // fraction: a/D + b/D → (a + b)/D.
         let mut buckets: Vec<(Mono, Vec<Term>)> = Vec::new();
         for t in self.0.iter() {
-            let (den, rest): (Mono, Mono) = t
-                .mono
-                .iter()
-                .cloned()
-                .partition(|(a, e)| matches!(a, Atom::Group(_)) && *e < 0);
+            let (den, rest): (Mono, Mono) = t.mono.iter().cloned().partition(|(_, e)| *e < 0);
             let term = Term {
                 mono: rest,
                 coef: t.coef,
