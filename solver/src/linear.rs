@@ -1,0 +1,527 @@
+//! Exact propagation of a linear time-invariant system x′ = A x: x(t) = e^{At} x₀.
+//!
+//! ## Balancing
+//! A is first balanced by a diagonal similarity of powers of two (Parlett–Reinsch, as in
+//! nalgebra): B = D⁻¹ A D, z = D⁻¹ x. This is exact in floating point and brings ‖B‖₁ close to
+//! the spectral radius ρ(A) (the gear's rows mix stiffnesses of order 10⁶ with unit kinematic
+//! entries, so ‖A‖ itself can exceed ρ(A) by orders of magnitude). All propagation is done on z.
+//!
+//! ## Grid
+//! The window [0, T] is split into n equal steps h = T/n with n = ⌈T ν / θ_max⌉, ν = ‖B‖₁, so
+//! that θ = ‖B h‖₁ ≤ θ_max (default 1). Since ρ(A) = ρ(B) ≤ ‖B‖₁, the step is chosen from an upper
+//! bound of the spectral radius: no mode turns by more than θ_max radians (nor decays by more
+//! than e^{θ_max}) within a step, which keeps at most one extremum of each mode per step (see
+//! the metrics module for why that matters). A `max_step` setting caps h further.
+//!
+//! ## Between grid points
+//! Φ = e^{Bh} is computed once by scaling-and-squaring Padé (nalgebra's `exp`), and the grid
+//! states are z_{k+1} = Φ z_k. Inside a step, z(t_k + τ) = e^{Bτ} z_k = Σ_{j≤m} (Bτ)ʲ/j! z_k,
+//! a Taylor series truncated at the smallest m with θ^{m+1}/(m+1)! · e^θ ≤ ε/4 (ε the machine
+//! epsilon): the neglected tail is below round-off, so the in-step solution is exact to
+//! round-off and events located on it are too (m = 18 for θ = 1).
+//!
+//! For an output y = c·x = (Dc)·z the polynomial in θ = τ/h on step k is
+//! y(t_k + θh) = Σⱼ (wⱼ·z_k) θʲ with wⱼ = (Bh)ᵀ wⱼ₋₁ / j, w₀ = Dc: m + 1 dot products per step.
+//! The derivative y′ = c·A x is exact as well.
+//!
+//! Eigenvalues, natural frequencies and damping ratios of A are in [`crate::stability`].
+
+use nalgebra::{DMatrix, SMatrix, SVector};
+
+use crate::error::{SolverError, check_finite, check_initial_state, check_matrix_finite};
+use crate::integrate::{DenseOutput, check_time};
+use crate::metrics::StepEnd;
+use crate::poly::{MAX_COEFFS, OutputSegment};
+
+/// Settings of exact propagation; build them with [`ExactSettings::builder`].
+///
+/// Defaults: `max_step_norm` θ_max = 1 (‖B h‖₁ per step), `max_step` unbounded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExactSettings {
+    max_step_norm: f64,
+    max_step: f64,
+}
+
+impl Default for ExactSettings {
+    fn default() -> Self {
+        Self {
+            max_step_norm: 1.0,
+            max_step: f64::INFINITY,
+        }
+    }
+}
+
+/// Largest allowed θ_max: beyond it the Taylor degree exceeds [`MAX_COEFFS`].
+pub const MAX_STEP_NORM: f64 = 4.0;
+
+impl ExactSettings {
+    /// A builder starting from the defaults.
+    pub fn builder() -> ExactSettingsBuilder {
+        ExactSettingsBuilder {
+            settings: Self::default(),
+        }
+    }
+
+    /// θ_max: the largest ‖B h‖₁ of a step.
+    pub fn max_step_norm(&self) -> f64 {
+        self.max_step_norm
+    }
+
+    /// The largest step, s.
+    pub fn max_step(&self) -> f64 {
+        self.max_step
+    }
+
+    /// Checks the fields.
+    pub fn validate(&self) -> Result<(), SolverError> {
+        if !(self.max_step_norm > 0.0 && self.max_step_norm <= MAX_STEP_NORM) {
+            return Err(SolverError::InvalidSetting {
+                name: "max_step_norm",
+                value: self.max_step_norm,
+                reason: "must be in (0, 4]",
+            });
+        }
+        if self.max_step.is_nan() || self.max_step <= 0.0 {
+            return Err(SolverError::InvalidSetting {
+                name: "max_step",
+                value: self.max_step,
+                reason: "must be positive (infinity allowed)",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Builder of [`ExactSettings`]; [`ExactSettingsBuilder::build`] validates.
+#[derive(Debug, Clone, Copy)]
+pub struct ExactSettingsBuilder {
+    settings: ExactSettings,
+}
+
+impl ExactSettingsBuilder {
+    /// θ_max, the largest ‖B h‖₁ per step, in (0, 4] (default 1).
+    pub fn max_step_norm(mut self, v: f64) -> Self {
+        self.settings.max_step_norm = v;
+        self
+    }
+    /// The largest step in seconds (default unbounded).
+    pub fn max_step(mut self, v: f64) -> Self {
+        self.settings.max_step = v;
+        self
+    }
+    /// Validates and returns the settings.
+    pub fn build(self) -> Result<ExactSettings, SolverError> {
+        self.settings.validate()?;
+        Ok(self.settings)
+    }
+}
+
+/// The precomputed exact propagator of x′ = A x over a window [0, T]: balancing, grid, Φ and the
+/// Taylor degree. Build it once per matrix; propagating an initial state then costs one N×N
+/// product per step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExactPropagator<const N: usize> {
+    a: SMatrix<f64, N, N>,
+    b: SMatrix<f64, N, N>,
+    d: SVector<f64, N>,
+    phi: SMatrix<f64, N, N>,
+    window: f64,
+    h: f64,
+    n_steps: usize,
+    degree: usize,
+}
+
+/// The smallest Taylor degree m whose tail bound θ^{m+1}/(m+1)! · e^θ is below ε/4.
+fn taylor_degree(theta: f64) -> usize {
+    let target = 0.25 * f64::EPSILON * (-theta).exp();
+    let mut term = 1.0; // θ^j / j!
+    for j in 1..MAX_COEFFS {
+        term *= theta / j as f64;
+        if term <= target {
+            return j - 1;
+        }
+    }
+    MAX_COEFFS - 1
+}
+
+impl<const N: usize> ExactPropagator<N> {
+    /// Prepares propagation of x′ = A x over [0, window].
+    ///
+    /// Errors: a non-finite entry of A, a window that is not finite and positive, invalid
+    /// settings, or a Φ that overflows.
+    pub fn new(
+        a: &SMatrix<f64, N, N>,
+        window: f64,
+        settings: &ExactSettings,
+    ) -> Result<Self, SolverError> {
+        settings.validate()?;
+        if N == 0 {
+            return Err(SolverError::InvalidSetting {
+                name: "state dimension N",
+                value: 0.0,
+                reason: "a system needs at least one state",
+            });
+        }
+        check_matrix_finite(a)?;
+        check_finite("window", window)?;
+        if window <= 0.0 {
+            return Err(SolverError::InvalidRange {
+                name: "window [0, T]",
+                lo: 0.0,
+                hi: window,
+            });
+        }
+        let mut b = *a;
+        let d = nalgebra::linalg::balancing::balance_parlett_reinsch(&mut b);
+        let norm = (0..N)
+            .map(|j| b.column(j).iter().map(|v| v.abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        let by_norm = (window * norm / settings.max_step_norm).ceil();
+        let by_step = (window / settings.max_step).ceil();
+        let n = by_norm.max(by_step).max(1.0);
+        if n > 1e8 {
+            return Err(SolverError::InvalidSetting {
+                name: "window",
+                value: window,
+                reason: "needs more than 10^8 exact steps; the spectral radius of A is too large",
+            });
+        }
+        let n_steps = n as usize;
+        let h = window / n;
+        let bh = b * h;
+        let phi_dyn = DMatrix::from_column_slice(N, N, bh.as_slice()).exp();
+        let phi = SMatrix::<f64, N, N>::from_column_slice(phi_dyn.as_slice());
+        if let Some(i) = phi.iter().position(|v| !v.is_finite()) {
+            return Err(SolverError::NonFiniteState {
+                t: h,
+                index: i % N.max(1),
+            });
+        }
+        Ok(Self {
+            a: *a,
+            b,
+            d,
+            phi,
+            window,
+            h,
+            n_steps,
+            degree: taylor_degree(norm * h),
+        })
+    }
+
+    /// [`Self::new`] with the state matrix of a linear model.
+    pub fn from_model<M: crate::LinearModel<N> + ?Sized>(
+        model: &M,
+        window: f64,
+        settings: &ExactSettings,
+    ) -> Result<Self, SolverError> {
+        Self::new(&model.state_matrix(), window, settings)
+    }
+
+    /// The state matrix A.
+    pub fn state_matrix(&self) -> &SMatrix<f64, N, N> {
+        &self.a
+    }
+
+    /// The window end T, s.
+    pub fn window(&self) -> f64 {
+        self.window
+    }
+
+    /// The grid step h, s.
+    pub fn step(&self) -> f64 {
+        self.h
+    }
+
+    /// The number of grid steps n (h = T/n).
+    pub fn steps(&self) -> usize {
+        self.n_steps
+    }
+
+    /// The Taylor degree m used inside a step.
+    pub fn taylor_degree(&self) -> usize {
+        self.degree
+    }
+
+    /// The rows wⱼ (j ≤ m) with y(t_k + θh) = Σⱼ (wⱼ·z_k) θʲ for the output y = c·x.
+    pub(crate) fn output_rows(&self, weights: &SVector<f64, N>) -> OutputRows<N> {
+        let mut w = SVector::<f64, N>::zeros();
+        let mut rows = OutputRows {
+            w: [[0.0; N]; MAX_COEFFS],
+            w3: SMatrix::zeros(),
+            len: self.degree + 1,
+        };
+        let bt = self.b.transpose() * self.h;
+        for j in 0..rows.len {
+            w = if j == 0 {
+                weights.component_mul(&self.d)
+            } else {
+                (bt * w) / j as f64
+            };
+            rows.w[j].copy_from_slice(w.as_slice());
+            if j < 3 {
+                rows.w3.set_row(j, &w.transpose());
+            }
+        }
+        rows
+    }
+
+    /// z₀ = D⁻¹ x₀ after checking x₀.
+    fn balanced_initial(&self, x0: &SVector<f64, N>) -> Result<SVector<f64, N>, SolverError> {
+        check_initial_state(x0)?;
+        Ok(x0.component_div(&self.d))
+    }
+
+    /// Streams the output y = c·x of every step, as polynomials in θ, to `on_segment`, in time
+    /// order. Allocates nothing.
+    pub fn run_output<F: FnMut(&OutputSegment)>(
+        &self,
+        x0: &SVector<f64, N>,
+        weights: &SVector<f64, N>,
+        mut on_segment: F,
+    ) -> Result<(), SolverError> {
+        if let Some(index) = crate::error::first_non_finite(weights) {
+            return Err(SolverError::NonFiniteParameter {
+                name: "output weights",
+                value: weights[index],
+            });
+        }
+        let mut z = self.balanced_initial(x0)?;
+        let w = self.output_rows(weights);
+        let len = self.degree + 1;
+        for k in 0..self.n_steps {
+            on_segment(&OutputSegment::from_array(
+                k as f64 * self.h,
+                self.h,
+                w.coeffs(&z),
+                len,
+            ));
+            z = self.phi * z;
+            if let Some(index) = crate::error::first_non_finite(&z) {
+                return Err(SolverError::NonFiniteState {
+                    t: (k + 1) as f64 * self.h,
+                    index,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The metrics' fast path: per step, y, dy/dθ, d²y/dθ² at both ends from three dot products
+    /// at each grid point, and a builder of the step's full polynomial that the metrics call
+    /// only where an event may lie. Allocates nothing.
+    pub(crate) fn run_output_lazy<F>(
+        &self,
+        x0: &SVector<f64, N>,
+        weights: &SVector<f64, N>,
+        mut on_step: F,
+    ) -> Result<(), SolverError>
+    where
+        F: FnMut(f64, f64, StepEnd, StepEnd, &dyn Fn() -> OutputSegment),
+    {
+        if let Some(index) = crate::error::first_non_finite(weights) {
+            return Err(SolverError::NonFiniteParameter {
+                name: "output weights",
+                value: weights[index],
+            });
+        }
+        let mut z = self.balanced_initial(x0)?;
+        let w = self.output_rows(weights);
+        let len = self.degree + 1;
+        let ends = |z: &SVector<f64, N>| {
+            let [y, dy, half_ddy] = w.first3(z);
+            StepEnd {
+                y,
+                dy,
+                ddy: 2.0 * half_ddy,
+            }
+        };
+        let mut start = ends(&z);
+        for k in 0..self.n_steps {
+            let z_next = self.phi * z;
+            if let Some(index) = crate::error::first_non_finite(&z_next) {
+                return Err(SolverError::NonFiniteState {
+                    t: (k + 1) as f64 * self.h,
+                    index,
+                });
+            }
+            let end = ends(&z_next);
+            let t0 = k as f64 * self.h;
+            let poly = || OutputSegment::from_array(t0, self.h, w.coeffs(&z), len);
+            on_step(t0, self.h, start, end, &poly);
+            start = end;
+            z = z_next;
+        }
+        Ok(())
+    }
+
+    /// Propagates x₀ over the window and keeps the grid states, for evaluation at any time.
+    pub fn propagate(&self, x0: &SVector<f64, N>) -> Result<ExactTrajectory<N>, SolverError> {
+        let mut z = self.balanced_initial(x0)?;
+        let mut states = Vec::with_capacity(self.n_steps + 1);
+        states.push(z);
+        for k in 0..self.n_steps {
+            z = self.phi * z;
+            if let Some(index) = crate::error::first_non_finite(&z) {
+                return Err(SolverError::NonFiniteState {
+                    t: (k + 1) as f64 * self.h,
+                    index,
+                });
+            }
+            states.push(z);
+        }
+        Ok(ExactTrajectory {
+            prop: self.clone(),
+            states,
+        })
+    }
+
+    /// e^{Bτ} z by the truncated Taylor series (Horner form), for 0 ≤ τ ≤ h.
+    fn taylor_apply(&self, z: &SVector<f64, N>, tau: f64) -> SVector<f64, N> {
+        let mut r = *z;
+        for j in (1..=self.degree).rev() {
+            r = z + (self.b * r) * (tau / j as f64);
+        }
+        r
+    }
+}
+
+/// The output rows wⱼ of y(t_k + θh) = Σⱼ (wⱼ·z_k) θʲ, as plain arrays for a tight dot-product
+/// loop.
+#[derive(Debug, Clone)]
+pub(crate) struct OutputRows<const N: usize> {
+    w: [[f64; N]; MAX_COEFFS],
+    /// w₀, w₁, w₂ as the rows of a 3 × N matrix, for the per-step end values.
+    w3: SMatrix<f64, 3, N>,
+    len: usize,
+}
+
+impl<const N: usize> OutputRows<N> {
+    /// The polynomial coefficients (wⱼ·z) for j < len; zero beyond.
+    #[inline]
+    pub(crate) fn coeffs(&self, z: &SVector<f64, N>) -> [f64; MAX_COEFFS] {
+        let mut c = [0.0; MAX_COEFFS];
+        let z: &[f64; N] = &z.data.0[0];
+        for (cj, row) in c[..self.len].iter_mut().zip(&self.w[..self.len]) {
+            // Two partial sums halve the dependency chain of the N products.
+            let (mut even, mut odd) = (0.0, 0.0);
+            let mut i = 0;
+            while i + 1 < N {
+                even += row[i] * z[i];
+                odd += row[i + 1] * z[i + 1];
+                i += 2;
+            }
+            if i < N {
+                even += row[i] * z[i];
+            }
+            *cj = even + odd;
+        }
+        c
+    }
+
+    /// (w₀·z, w₁·z, w₂·z): y, dy/dθ and ½ d²y/dθ² at the step start.
+    #[inline]
+    pub(crate) fn first3(&self, z: &SVector<f64, N>) -> [f64; 3] {
+        let c = self.w3 * z;
+        [c[0], c[1], c[2]]
+    }
+}
+
+/// Propagates x′ = A x exactly from x(0) = x₀ over [0, window] with the given settings.
+pub fn propagate_exact<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    x0: &SVector<f64, N>,
+    window: f64,
+    settings: &ExactSettings,
+) -> Result<ExactTrajectory<N>, SolverError> {
+    ExactPropagator::new(a, window, settings)?.propagate(x0)
+}
+
+/// The exact solution of x′ = A x on [0, T], evaluable at any t in it (time starts at 0).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExactTrajectory<const N: usize> {
+    prop: ExactPropagator<N>,
+    /// Balanced grid states z_k = D⁻¹ x(k h), k = 0..=n.
+    states: Vec<SVector<f64, N>>,
+}
+
+impl<const N: usize> ExactTrajectory<N> {
+    /// The propagator (grid, Taylor degree) this trajectory was computed with.
+    pub fn propagator(&self) -> &ExactPropagator<N> {
+        &self.prop
+    }
+
+    /// The state at grid point k (t = k h), k ≤ n.
+    pub fn grid_state(&self, k: usize) -> Option<SVector<f64, N>> {
+        self.states.get(k).map(|z| z.component_mul(&self.prop.d))
+    }
+
+    /// Balanced state z(t).
+    fn balanced_state(&self, t: f64) -> Result<SVector<f64, N>, SolverError> {
+        check_time(t, 0.0, self.prop.window)?;
+        let k = ((t / self.prop.h).floor() as usize).min(self.prop.n_steps - 1);
+        let tau = t - k as f64 * self.prop.h;
+        Ok(self.prop.taylor_apply(&self.states[k], tau))
+    }
+}
+
+impl<const N: usize> DenseOutput<N> for ExactTrajectory<N> {
+    fn t_start(&self) -> f64 {
+        0.0
+    }
+
+    fn t_end(&self) -> f64 {
+        self.prop.window
+    }
+
+    fn state(&self, t: f64) -> Result<SVector<f64, N>, SolverError> {
+        Ok(self.balanced_state(t)?.component_mul(&self.prop.d))
+    }
+
+    /// x′(t) = A x(t), exactly.
+    fn derivative(&self, t: f64) -> Result<SVector<f64, N>, SolverError> {
+        let z = self.balanced_state(t)?;
+        Ok((self.prop.b * z).component_mul(&self.prop.d))
+    }
+
+    fn visit_output_segments(
+        &self,
+        weights: &SVector<f64, N>,
+        visit: &mut dyn FnMut(&OutputSegment),
+    ) {
+        let w = self.prop.output_rows(weights);
+        let len = self.prop.degree + 1;
+        for (k, z) in self.states[..self.prop.n_steps].iter().enumerate() {
+            visit(&OutputSegment::from_array(
+                k as f64 * self.prop.h,
+                self.prop.h,
+                w.coeffs(z),
+                len,
+            ));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn taylor_degree_is_the_smallest_below_round_off() {
+        // Independent check of the stopping rule θ^{m+1}/(m+1)! · e^θ ≤ ε/4 at θ = 1:
+        // 1/19! · e = 2.2e-17 ≤ 5.6e-17 but 1/18! · e = 4.2e-16 > 5.6e-17, so m = 18.
+        assert_eq!(taylor_degree(1.0), 18);
+        assert_eq!(taylor_degree(0.0), 0);
+        for theta in [0.1, 0.5, 1.0, 2.0, 4.0] {
+            let m = taylor_degree(theta);
+            let tail =
+                |m: usize| (1..=m + 1).fold(1.0, |acc, j| acc * theta / j as f64) * theta.exp();
+            assert!(tail(m) <= 0.25 * f64::EPSILON, "θ = {theta}, m = {m}");
+            assert!(
+                m == 0 || tail(m - 1) > 0.25 * f64::EPSILON,
+                "θ = {theta}, m = {m}"
+            );
+            assert!(m < MAX_COEFFS);
+        }
+    }
+}

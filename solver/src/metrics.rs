@@ -1,0 +1,639 @@
+//! Response metrics of a scalar output y = c·x over a window [0, T], located by root-finding on
+//! the dense (or exact) solution, never by sampling a grid.
+//!
+//! ## Outputs
+//! Every quantity of interest is linear in the state: ψ, v₁ = σ α, Λ = ½ k_v s (φ + f_a′ η)/F_z0,
+//! so an output is a weight vector c and y = c·x, y′ = c·x′. On each step the solution is a
+//! polynomial in θ = (t − t₀)/h (see [`crate::poly`]), hence so are y and its derivatives.
+//!
+//! ## Locating events
+//! On each step, with y, y′ and y″ known at both ends:
+//! - if neither y′ nor y″ changes sign between the ends, y′ is monotone and keeps its sign, so y
+//!   is monotone: no extremum, and a band crossing is decided by the end values alone;
+//! - otherwise the step's polynomial is built; an inflection with |y′(0)| > V = Σ_{j≥2} j|pⱼ|
+//!   (a rigorous bound on the change of y′ over the step) is dismissed; else the root of y″ (if
+//!   bracketed and needed) splits the step into pieces on which y′ is monotone, and each sign
+//!   change of y′ on a piece brackets exactly one extremum, refined by safeguarded Newton to
+//!   10⁻¹³ s;
+//! - the extrema split the step into pieces on which y is monotone, where each band crossing
+//!   |y| = b is again a single bracketed root.
+//!
+//! The sign of y′ is carried across step boundaries, so an extremum that falls on a boundary is
+//! found once. This is exact as long as y″ changes sign at most once per step; the exact path's
+//! grid rule (no mode turns by more than θ_max = 1 rad per step) and the accuracy-controlled
+//! steps of DP5 make that hold for any response that is resolved at all. A pair of extrema
+//! closer together than that (a ripple far below the integration error) is not resolved.
+//! On the exact path only three dot products per grid point are needed for the ends; the full
+//! Taylor polynomial is built on the ~20 % of steps where an event may lie.
+//!
+//! ## Definitions (MODEL.md)
+//! - peak: max |y| over [0, T], attained at an extremum or at an end of the window;
+//! - second peak: the largest |y| among the extrema of the sign opposite to the main peak that
+//!   come after it (the overshoot; same-sign wiggles are not peaks; the window end is not an
+//!   extremum); 0 with no time if there is none;
+//! - settling time for a band ±b: the last time |y| exceeds b, i.e. the last band crossing. If
+//!   |y| ≤ b throughout, [`Settling::AlwaysWithinBand`] (settling time 0); if |y| > b at T,
+//!   [`Settling::NotSettled`] — never a number that the window does not support.
+//!
+//! The paper's experiment: T = 0.5 s, b = 10 % of the reference peak 0.015 rad = 0.0015 rad,
+//! α(0) = 0.1 rad and all other states 0 ([`ResponseSpec::paper`]).
+
+use nalgebra::SVector;
+
+use crate::LinearModel;
+use crate::OdeModel;
+use crate::error::SolverError;
+use crate::integrate::{
+    DenseOutput, Dp5Settings, IntegrationStatus, Rk4Settings, dopri5::run_dp5, rk4::run_rk4,
+};
+use crate::linear::{ExactPropagator, ExactSettings};
+use crate::poly::{OutputSegment, monotone_root, sign};
+
+/// The paper's window, s.
+pub const PAPER_WINDOW: f64 = 0.5;
+/// The paper's reference peak ψ*_peak, rad.
+pub const PAPER_REFERENCE_PEAK: f64 = 0.015;
+/// The settling band as a fraction of the reference peak.
+pub const PAPER_BAND_FRACTION: f64 = 0.1;
+/// The paper's settling band, rad (10 % of 0.015 rad).
+pub const PAPER_BAND: f64 = PAPER_BAND_FRACTION * PAPER_REFERENCE_PEAK;
+/// The paper's initial tyre deflection angle α(0), rad.
+pub const PAPER_INITIAL_ALPHA: f64 = 0.1;
+
+/// What to simulate and measure: initial state, output weights, window and settling band.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ResponseSpec<const N: usize> {
+    /// Initial state x(0).
+    pub x0: SVector<f64, N>,
+    /// Output weights c of y = c·x.
+    pub output: SVector<f64, N>,
+    /// Window end T, s (the window is [0, T]).
+    pub window: f64,
+    /// Half-width b of the settling band ±b (same unit as y).
+    pub band: f64,
+}
+
+impl<const N: usize> ResponseSpec<N> {
+    /// The paper's experiment: α(0) = 0.1 rad at index `alpha`, output ψ at index `psi`,
+    /// T = 0.5 s, b = 0.0015 rad. Indices out of range give an error naming them.
+    pub fn paper(psi: usize, alpha: usize) -> Result<Self, SolverError> {
+        for (name, i) in [("psi index", psi), ("alpha index", alpha)] {
+            if i >= N {
+                return Err(SolverError::InvalidSetting {
+                    name,
+                    value: i as f64,
+                    reason: "state index out of range",
+                });
+            }
+        }
+        let mut x0 = SVector::zeros();
+        x0[alpha] = PAPER_INITIAL_ALPHA;
+        let mut output = SVector::zeros();
+        output[psi] = 1.0;
+        Ok(Self {
+            x0,
+            output,
+            window: PAPER_WINDOW,
+            band: PAPER_BAND,
+        })
+    }
+
+    /// Checks that every number is finite, the window positive and the band non-negative.
+    pub fn validate(&self) -> Result<(), SolverError> {
+        crate::error::check_initial_state(&self.x0)?;
+        if let Some(i) = crate::error::first_non_finite(&self.output) {
+            return Err(SolverError::NonFiniteParameter {
+                name: "output weights",
+                value: self.output[i],
+            });
+        }
+        crate::error::check_finite("window", self.window)?;
+        if self.window <= 0.0 {
+            return Err(SolverError::InvalidRange {
+                name: "window [0, T]",
+                lo: 0.0,
+                hi: self.window,
+            });
+        }
+        if !(self.band.is_finite() && self.band >= 0.0) {
+            return Err(SolverError::InvalidSetting {
+                name: "band",
+                value: self.band,
+                reason: "must be finite and non-negative",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Kind of an extremum.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExtremumKind {
+    /// A local maximum (y′ goes from + to −).
+    Maximum,
+    /// A local minimum (y′ goes from − to +).
+    Minimum,
+}
+
+/// A local extremum of the output.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Extremum {
+    /// Its time, s.
+    pub t: f64,
+    /// The output there.
+    pub value: f64,
+    /// Maximum or minimum.
+    pub kind: ExtremumKind,
+}
+
+/// Whether and when the output settles into the band ±b.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Settling {
+    /// |y| ≤ b over the whole window (settling time 0).
+    AlwaysWithinBand,
+    /// |y| ≤ b from `time` to the end of the window; `time` is the last band crossing.
+    Settled {
+        /// The last band crossing, s.
+        time: f64,
+    },
+    /// |y| > b at the end of the window: no settling time within it (also reported when the
+    /// integration stopped before its first step).
+    NotSettled,
+}
+
+impl Settling {
+    /// The settling time, if the output settles within the window (0 if always within band).
+    pub fn time(&self) -> Option<f64> {
+        match self {
+            Self::AlwaysWithinBand => Some(0.0),
+            Self::Settled { time } => Some(*time),
+            Self::NotSettled => None,
+        }
+    }
+}
+
+/// The metrics of one output over the window.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ResponseMetrics {
+    /// max |y| over the window.
+    pub peak: f64,
+    /// Time of the peak, s.
+    pub peak_time: f64,
+    /// Signed y at the peak.
+    pub peak_value: f64,
+    /// |y| of the largest opposite-sign extremum after the peak; 0 if none.
+    pub second_peak: f64,
+    /// Its time, s (None if there is no second peak).
+    pub second_peak_time: Option<f64>,
+    /// Settling into ±band.
+    pub settling: Settling,
+    /// The band half-width used.
+    pub band: f64,
+    /// y at the end of the covered window.
+    pub final_value: f64,
+    /// End of the covered window, s (T, or earlier if the integration stopped early).
+    pub t_end: f64,
+    /// Number of extrema in the window.
+    pub extremum_count: usize,
+    /// How the integration ended (always `Completed` on the exact path). If it stopped early,
+    /// the metrics describe [0, t_end] only.
+    pub status: IntegrationStatus,
+}
+
+impl ResponseMetrics {
+    /// The settling time, if any (see [`Settling::time`]).
+    pub fn settling_time(&self) -> Option<f64> {
+        self.settling.time()
+    }
+}
+
+/// Metrics together with the ordered list of extrema.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResponseAnalysis {
+    /// The metrics.
+    pub metrics: ResponseMetrics,
+    /// Every extremum in time order.
+    pub extrema: Vec<Extremum>,
+}
+
+/// y, dy/dθ and d²y/dθ² at one end of a step.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct StepEnd {
+    pub(crate) y: f64,
+    pub(crate) dy: f64,
+    pub(crate) ddy: f64,
+}
+
+/// Streaming computation of the metrics from the output polynomials of consecutive steps.
+#[derive(Debug, Clone)]
+pub(crate) struct MetricsAccumulator {
+    band: f64,
+    started: bool,
+    /// Sign of y′ just before the current position (0 until a non-zero slope is seen).
+    slope_sign: i8,
+    peak: f64,
+    peak_time: f64,
+    peak_value: f64,
+    second_peak: f64,
+    second_peak_time: Option<f64>,
+    /// Last time |y| > band (None: never).
+    last_outside: Option<f64>,
+    final_value: f64,
+    final_outside: bool,
+    t_end: f64,
+    extremum_count: usize,
+    record: bool,
+    extrema: Vec<Extremum>,
+}
+
+impl MetricsAccumulator {
+    pub(crate) fn new(band: f64, record: bool) -> Self {
+        Self {
+            band,
+            started: false,
+            slope_sign: 0,
+            peak: -1.0,
+            peak_time: 0.0,
+            peak_value: 0.0,
+            second_peak: 0.0,
+            second_peak_time: None,
+            last_outside: None,
+            final_value: 0.0,
+            final_outside: false,
+            t_end: 0.0,
+            extremum_count: 0,
+            record,
+            extrema: Vec::new(),
+        }
+    }
+
+    /// A candidate for the main peak (an extremum or a window end).
+    fn peak_candidate(&mut self, t: f64, y: f64) {
+        if y.abs() > self.peak {
+            self.peak = y.abs();
+            self.peak_time = t;
+            self.peak_value = y;
+            // The overshoot is measured after the main peak: start again.
+            self.second_peak = 0.0;
+            self.second_peak_time = None;
+        }
+    }
+
+    fn extremum(&mut self, t: f64, y: f64, kind: ExtremumKind) {
+        self.extremum_count += 1;
+        if self.record {
+            self.extrema.push(Extremum { t, value: y, kind });
+        }
+        let main_sign = sign(self.peak_value);
+        self.peak_candidate(t, y);
+        if t > self.peak_time
+            && sign(y) == -main_sign
+            && main_sign != 0
+            && y.abs() > self.second_peak
+        {
+            self.second_peak = y.abs();
+            self.second_peak_time = Some(t);
+        }
+    }
+
+    /// Band bookkeeping on a piece [a, b] of the step on which y is monotone, with y(a) = ya
+    /// and y(b) = yb; the polynomial is only needed (and built) if the piece crosses the band.
+    fn band_piece<F: Fn() -> OutputSegment>(
+        &mut self,
+        t0: f64,
+        h: f64,
+        (a, b): (f64, f64),
+        (ya, yb): (f64, f64),
+        poly: &F,
+    ) {
+        if yb.abs() > self.band {
+            self.last_outside = Some(t0 + b * h);
+        } else if ya.abs() > self.band {
+            let level = self.band.copysign(ya);
+            self.last_outside = Some(t0 + monotone_root(&poly(), level, a, b) * h);
+        }
+    }
+
+    /// Processes the output polynomial of the next step.
+    pub(crate) fn push(&mut self, p: &OutputSegment) {
+        let c = p.coeffs();
+        let coeff = |j: usize| c.get(j).copied().unwrap_or(0.0);
+        let start = StepEnd {
+            y: coeff(0),
+            dy: coeff(1),
+            ddy: 2.0 * coeff(2),
+        };
+        let mut end = StepEnd::default();
+        for (j, &cj) in c.iter().enumerate() {
+            let jf = j as f64;
+            end.y += cj;
+            end.dy += jf * cj;
+            end.ddy += jf * (jf - 1.0) * cj;
+        }
+        self.push_lazy(p.t0(), p.h(), start, end, || *p);
+    }
+
+    /// Processes the next step from y, dy/dθ and d²y/dθ² at its two ends; `poly` builds the
+    /// step's polynomial and is called only on the few steps where y′ or y″ changes sign (an
+    /// extremum may be inside) or the band is crossed.
+    ///
+    /// If neither y′ nor y″ changes sign between the ends, y′ is monotone and keeps its sign
+    /// (given at most one root of y″ per step, see the module docs), so y is monotone on the
+    /// step and there is nothing to solve.
+    pub(crate) fn push_lazy<F: Fn() -> OutputSegment>(
+        &mut self,
+        t0: f64,
+        h: f64,
+        start: StepEnd,
+        end: StepEnd,
+        poly: F,
+    ) {
+        if !self.started {
+            self.started = true;
+            self.peak_candidate(t0, start.y);
+            if start.y.abs() > self.band {
+                self.last_outside = Some(t0);
+            }
+        }
+        let flips = |slope: i8, v: f64| slope != 0 && sign(v) == -slope;
+        let inflects = start.ddy * end.ddy < 0.0;
+        let needs_roots = inflects
+            || self.slope_sign == 0
+            || flips(self.slope_sign, start.dy)
+            || flips(self.slope_sign, end.dy);
+        let mut ext = [(0.0, 0.0); 2];
+        let mut n_ext = 0;
+        let boundary_flip = flips(self.slope_sign, start.dy);
+        if needs_roots {
+            let p = poly();
+            // An inflection with y′ far from zero is no extremum: |y′(θ) − y′(0)| ≤ V on [0, 1]
+            // with V = Σ_{j≥2} j|c_j| (in dy/dθ units), so |y′(0)| > V proves y′ keeps its sign.
+            let y_prime_bounded_away = self.slope_sign != 0 && !boundary_flip && {
+                let c = p.coeffs();
+                let v: f64 = c
+                    .iter()
+                    .enumerate()
+                    .skip(2)
+                    .map(|(j, cj)| j as f64 * cj.abs())
+                    .sum();
+                start.dy.abs() > v
+            };
+            if !y_prime_bounded_away {
+                self.locate_extrema(&p, t0, h, start, end, inflects, &mut ext, &mut n_ext);
+            }
+            self.band_pieces(t0, h, start, end, &ext[..n_ext], || p);
+            return self.finish_step(t0, h, end);
+        }
+        self.band_pieces(t0, h, start, end, &[], poly);
+        self.finish_step(t0, h, end);
+    }
+
+    /// Band bookkeeping on the pieces between consecutive extrema (θ, y) of the step.
+    fn band_pieces<F: Fn() -> OutputSegment>(
+        &mut self,
+        t0: f64,
+        h: f64,
+        start: StepEnd,
+        end: StepEnd,
+        ext: &[(f64, f64)],
+        poly: F,
+    ) {
+        let (mut a, mut ya) = (0.0, start.y);
+        for &(theta, y) in ext {
+            self.band_piece(t0, h, (a, theta), (ya, y), &poly);
+            (a, ya) = (theta, y);
+        }
+        self.band_piece(t0, h, (a, 1.0), (ya, end.y), &poly);
+    }
+
+    fn finish_step(&mut self, t0: f64, h: f64, end: StepEnd) {
+        self.final_value = end.y;
+        self.final_outside = end.y.abs() > self.band;
+        self.t_end = t0 + h;
+    }
+
+    /// Finds the extrema of the step's polynomial `p` (sign changes of y′ against the carried
+    /// slope sign), records them and appends (θ, y) to `ext`.
+    #[allow(clippy::too_many_arguments)]
+    fn locate_extrema(
+        &mut self,
+        p: &OutputSegment,
+        t0: f64,
+        h: f64,
+        start: StepEnd,
+        end: StepEnd,
+        inflects: bool,
+        ext: &mut [(f64, f64); 2],
+        n_ext: &mut usize,
+    ) {
+        let d1 = p.derivative();
+
+        // One flip of y′ between the ends with at most one turn of y′ is one root, bracketed
+        // by [0, 1]; otherwise split the step at the root of y″ so y′ is monotone on each piece.
+        let single_flip = self.slope_sign != 0
+            && sign(start.dy) == self.slope_sign
+            && sign(end.dy) == -self.slope_sign;
+        let mut cuts = [0.0, 1.0, 1.0];
+        let mut n_cuts = 2;
+        if inflects && !single_flip {
+            cuts[1] = monotone_root(&d1.derivative(), 0.0, 0.0, 1.0);
+            n_cuts = 3;
+        }
+        // Extrema: sign changes of y′ against the slope sign carried so far.
+        for w in cuts[..n_cuts].windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let fa = if a == 0.0 { start.dy } else { d1.value(a) };
+            let fb = if b == 1.0 { end.dy } else { d1.value(b) };
+            if self.slope_sign == 0 {
+                // Before the first non-zero slope: y′(a) = 0 at the start is no extremum.
+                self.slope_sign = if fa != 0.0 { sign(fa) } else { sign(fb) };
+                if fa == 0.0 {
+                    continue;
+                }
+            }
+            if sign(fb) == -self.slope_sign {
+                let theta = if sign(fa) == -self.slope_sign {
+                    a // The sign flipped at the boundary itself.
+                } else {
+                    monotone_root(&d1, 0.0, a, b)
+                };
+                let kind = if self.slope_sign > 0 {
+                    ExtremumKind::Maximum
+                } else {
+                    ExtremumKind::Minimum
+                };
+                let y = p.value(theta);
+                if *n_ext < ext.len() {
+                    ext[*n_ext] = (theta, y);
+                    *n_ext += 1;
+                }
+                self.extremum(t0 + theta * h, y, kind);
+                self.slope_sign = sign(fb);
+            }
+        }
+    }
+
+    pub(crate) fn finish(mut self, status: IntegrationStatus) -> ResponseAnalysis {
+        let (t_end, y_end) = (self.t_end, self.final_value);
+        if self.started {
+            self.peak_candidate(t_end, y_end);
+        }
+        // With no step at all (a step budget spent before the first accepted step) nothing is
+        // known about the band: report it as not settled rather than "always within".
+        let settling = if self.final_outside || !self.started {
+            Settling::NotSettled
+        } else {
+            match self.last_outside {
+                None => Settling::AlwaysWithinBand,
+                Some(time) => Settling::Settled { time },
+            }
+        };
+        ResponseAnalysis {
+            metrics: ResponseMetrics {
+                peak: self.peak.max(0.0),
+                peak_time: self.peak_time,
+                peak_value: self.peak_value,
+                second_peak: self.second_peak,
+                second_peak_time: self.second_peak_time,
+                settling,
+                band: self.band,
+                final_value: y_end,
+                t_end,
+                extremum_count: self.extremum_count,
+                status,
+            },
+            extrema: self.extrema,
+        }
+    }
+}
+
+fn check_band(band: f64) -> Result<(), SolverError> {
+    if band.is_finite() && band >= 0.0 {
+        Ok(())
+    } else {
+        Err(SolverError::InvalidSetting {
+            name: "band",
+            value: band,
+            reason: "must be finite and non-negative",
+        })
+    }
+}
+
+/// Metrics and extrema of the output y = c·x of any dense solution over its whole interval.
+///
+/// `status` is reported unchanged in the metrics (pass the integration's status).
+pub fn analyse<const N: usize, T: DenseOutput<N> + ?Sized>(
+    trajectory: &T,
+    weights: &SVector<f64, N>,
+    band: f64,
+    status: IntegrationStatus,
+) -> Result<ResponseAnalysis, SolverError> {
+    check_band(band)?;
+    if let Some(i) = crate::error::first_non_finite(weights) {
+        return Err(SolverError::NonFiniteParameter {
+            name: "output weights",
+            value: weights[i],
+        });
+    }
+    let mut acc = MetricsAccumulator::new(band, true);
+    trajectory.visit_output_segments(weights, &mut |s| acc.push(s));
+    Ok(acc.finish(status))
+}
+
+/// The output y = c·x and its derivative at the given times.
+pub fn sample_output<const N: usize, T: DenseOutput<N> + ?Sized>(
+    trajectory: &T,
+    weights: &SVector<f64, N>,
+    times: &[f64],
+) -> Result<Vec<(f64, f64, f64)>, SolverError> {
+    times
+        .iter()
+        .map(|&t| {
+            let x = trajectory.state(t)?;
+            let dx = trajectory.derivative(t)?;
+            Ok((t, weights.dot(&x), weights.dot(&dx)))
+        })
+        .collect()
+}
+
+/// How to compute a response.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// Exact propagation e^{At} (linear models only).
+    Exact(ExactSettings),
+    /// Adaptive Dormand–Prince 5(4).
+    Dp5(Dp5Settings),
+    /// Fixed-step RK4.
+    Rk4(Rk4Settings),
+}
+
+impl Default for Method {
+    /// Exact propagation with default settings.
+    fn default() -> Self {
+        Self::Exact(ExactSettings::default())
+    }
+}
+
+/// The metrics of the response of x′ = A x: exact path, the optimisers' hot call.
+///
+/// Builds the propagator (balancing, grid, Φ) once, then streams the steps through the metrics
+/// without storing them; allocates only inside the one-off matrix exponential.
+pub fn evaluate_response_exact<const N: usize>(
+    a: &nalgebra::SMatrix<f64, N, N>,
+    spec: &ResponseSpec<N>,
+    settings: &ExactSettings,
+) -> Result<ResponseMetrics, SolverError> {
+    spec.validate()?;
+    let prop = ExactPropagator::new(a, spec.window, settings)?;
+    evaluate_output_exact(&prop, &spec.x0, &spec.output, spec.band)
+}
+
+/// The metrics of one output from a prebuilt propagator (its window is the window), so that
+/// several outputs (ψ, v₁, Λ) or initial states share one balancing and one Φ.
+pub fn evaluate_output_exact<const N: usize>(
+    prop: &ExactPropagator<N>,
+    x0: &SVector<f64, N>,
+    output: &SVector<f64, N>,
+    band: f64,
+) -> Result<ResponseMetrics, SolverError> {
+    check_band(band)?;
+    let mut acc = MetricsAccumulator::new(band, false);
+    prop.run_output_lazy(x0, output, |t0, h, start, end, poly| {
+        acc.push_lazy(t0, h, start, end, poly)
+    })?;
+    Ok(acc.finish(IntegrationStatus::Completed).metrics)
+}
+
+/// The metrics of the response of any ODE model by DP5 or RK4 (streamed, nothing stored).
+/// [`Method::Exact`] gives [`SolverError::ExactNeedsLinearModel`]; use [`evaluate_response`].
+pub fn evaluate_response_ode<const N: usize, M: OdeModel<N> + ?Sized>(
+    model: &M,
+    spec: &ResponseSpec<N>,
+    method: &Method,
+) -> Result<ResponseMetrics, SolverError> {
+    spec.validate()?;
+    let mut acc = MetricsAccumulator::new(spec.band, false);
+    let w = spec.output;
+    let (status, _) = match method {
+        Method::Exact(_) => return Err(SolverError::ExactNeedsLinearModel),
+        Method::Dp5(s) => run_dp5(model, 0.0, &spec.x0, spec.window, s, |seg| {
+            acc.push(&seg.output(&w))
+        })?,
+        Method::Rk4(s) => run_rk4(model, 0.0, &spec.x0, spec.window, s, |seg| {
+            acc.push(&seg.output(&w))
+        })?,
+    };
+    Ok(acc.finish(status).metrics)
+}
+
+/// The metrics of the response of a linear model by any method: one call, all metrics.
+pub fn evaluate_response<const N: usize, M: LinearModel<N> + ?Sized>(
+    model: &M,
+    spec: &ResponseSpec<N>,
+    method: &Method,
+) -> Result<ResponseMetrics, SolverError> {
+    match method {
+        Method::Exact(s) => evaluate_response_exact(&model.state_matrix(), spec, s),
+        _ => evaluate_response_ode(model, spec, method),
+    }
+}
