@@ -26,12 +26,13 @@ use proc_macro::TokenStream;
 /// equations of motion, and implementations of the solver's traits. See the README.
 #[proc_macro]
 pub fn model(input: TokenStream) -> TokenStream {
+    let start = std::time::Instant::now();
     let input = proc_macro2::TokenStream::from(input);
     let out = ast::parse(input)
         .and_then(|m| valid::check(&m).map(|r| (m, r)))
         .map(|(m, r)| {
             let tokens = expand::expand(&m, &r);
-            dump(&m.ident.to_string(), &tokens);
+            dump(&m.ident.to_string(), &tokens, start.elapsed());
             tokens
         });
     match out {
@@ -41,11 +42,13 @@ pub fn model(input: TokenStream) -> TokenStream {
 }
 
 /// With `SHIMMY_MODEL_DUMP=<dir>` set at compile time, writes each model's expansion to
-/// `<dir>/<Model>.rs` (for measuring the generated code; run `rustfmt` on it to read it).
-fn dump(name: &str, tokens: &proc_macro2::TokenStream) {
+/// `<dir>/<Model>.rs` (run `rustfmt` on it to read it) and the time the macro took
+/// (parse, derivation, expansion) to `<dir>/<Model>.time`, for measuring.
+fn dump(name: &str, tokens: &proc_macro2::TokenStream, took: std::time::Duration) {
     if let Some(dir) = std::env::var_os("SHIMMY_MODEL_DUMP") {
-        let path = std::path::Path::new(&dir).join(format!("{name}.rs"));
+        let dir = std::path::Path::new(&dir);
         // A failed debug dump must not fail the build.
-        let _ = std::fs::write(path, tokens.to_string());
+        let _ = std::fs::write(dir.join(format!("{name}.rs")), tokens.to_string());
+        let _ = std::fs::write(dir.join(format!("{name}.time")), format!("{took:?}\n"));
     }
 }
