@@ -79,6 +79,17 @@ model! {
     force -m * g * l * sin(th) on th;
 }
 
+model! {
+    /// A damped oscillator driven by F0 cos(w t): time enters the generated rhs.
+    pub struct Forced;
+    params { m = 2.0, k = 8.0, c = 0.3, F0 = 1.5, w = 3.0 }
+    coordinates { x }
+    mass m on x;
+    spring k on x;
+    damper c on x;
+    force F0 * cos(w * t) on x;
+}
+
 fn state_index<M: StateNames>(m: &M, n: &str) -> usize {
     m.state_index(n).unwrap_or_else(|| panic!("no state {n}"))
 }
@@ -257,5 +268,20 @@ fn pendulum_from_cartesian_inertia() {
         let jac = p.jacobian(0.0, &x);
         assert!((jac[(1, 0)] + (g0 / l) * th.cos()).abs() < 1e-12);
         assert_eq!(jac[(0, 1)], 1.0);
+    }
+}
+
+#[test]
+fn time_dependent_force() {
+    let (m, k, c, f0, w) = (2.0, 8.0, 0.3, 1.5, 3.0);
+    let g = Forced::new(ForcedParams::default()).unwrap();
+    for t in [0.0, 0.4, 2.5] {
+        let x = SVector::<f64, 2>::new(0.2, -0.7);
+        let mut dx = SVector::zeros();
+        g.rhs(t, &x, &mut dx);
+        // Hand: m ẍ = −k x − c ẋ + F0 cos(w t).
+        let want = (-k * x[0] - c * x[1] + f0 * (w * t).cos()) / m;
+        assert_eq!(dx[0], x[1]);
+        assert!((dx[1] - want).abs() < 1e-14 * (1.0 + want.abs()), "t = {t}");
     }
 }

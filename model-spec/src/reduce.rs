@@ -346,6 +346,16 @@ impl Reduced {
             });
         }
 
+        // State names must be unique (a coordinate `d_q` beside a second-order `q` is not).
+        for (k, st) in states.iter().enumerate() {
+            if states[..k].iter().any(|o| o.name == st.name) {
+                return Err(SpecError::Duplicate {
+                    name: st.name.clone(),
+                    origin: system.coords[st.coord].origin,
+                });
+            }
+        }
+
         // 3. The unknowns of each live coordinate's equation.
         let is_unknown = |s: &Sym| matches!(s, Sym::Coord(i, k) if !gone[*i as usize] && *k == if acc[*i as usize] { 2 } else { 1 });
         let pos_of = |j: usize| live.iter().position(|&x| x == j).expect("live");

@@ -186,3 +186,21 @@ fn derivation_of_a_valid_spec_describes_itself() {
         vec![vec![0.0, 1.0], vec![-4.0, 0.0]]
     );
 }
+
+#[test]
+fn state_names_must_be_unique() {
+    // `d_q` as a coordinate collides with the velocity state of `q`.
+    let mut s = oscillator();
+    s.coords(&["d_q"]);
+    s.add(ElementKind::Mass {
+        m: ex("m"),
+        on: ex("d_q"),
+    });
+    s.add(ElementKind::Spring {
+        k: ex("k"),
+        on: ex("d_q"),
+    });
+    assert!(
+        matches!(model_spec::derive(&s), Err(SpecError::Duplicate { name, .. }) if name == "d_q")
+    );
+}
