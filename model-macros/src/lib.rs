@@ -6,14 +6,15 @@
 //! Lagrange-derived equations of motion as compiled Rust. The spec language is documented in
 //! the workspace README ("The spec language").
 //!
-//! Layout (after thiserror's): [`ast`](crate) parses the input into a `model_spec::Spec`
-//! with spans, `valid` derives and checks it (typed errors become `syn::Error`s at the
+//! Layout (after thiserror's): `ast` parses the input into a `model_spec::Spec` with the
+//! span of every item, `valid` derives and checks it (typed errors become `syn::Error`s at the
 //! offending token), `expand` emits the items with `quote!`. Nothing here is specific to one
 //! model.
 //!
 //! The generated code uses fully qualified paths into `::nalgebra`, `::solver` and
 //! `::model_spec::runtime`: the crate invoking `model!` must depend on `nalgebra`, `solver`
 //! and `model-spec`.
+#![warn(missing_docs)]
 
 mod ast;
 mod expand;
@@ -25,12 +26,29 @@ use proc_macro::TokenStream;
 /// equations of motion, and implementations of the solver's traits. See the README.
 #[proc_macro]
 pub fn model(input: TokenStream) -> TokenStream {
+    let start = std::time::Instant::now();
     let input = proc_macro2::TokenStream::from(input);
     let out = ast::parse(input)
         .and_then(|m| valid::check(&m).map(|r| (m, r)))
-        .map(|(m, r)| expand::expand(&m, &r));
+        .map(|(m, r)| {
+            let tokens = expand::expand(&m, &r);
+            dump(&m.ident.to_string(), &tokens, start.elapsed());
+            tokens
+        });
     match out {
         Ok(tokens) => tokens.into(),
         Err(e) => e.into_compile_error().into(),
+    }
+}
+
+/// With `SHIMMY_MODEL_DUMP=<dir>` set at compile time, writes each model's expansion to
+/// `<dir>/<Model>.rs` (run `rustfmt` on it to read it) and the time the macro took
+/// (parse, derivation, expansion) to `<dir>/<Model>.time`, for measuring.
+fn dump(name: &str, tokens: &proc_macro2::TokenStream, took: std::time::Duration) {
+    if let Some(dir) = std::env::var_os("SHIMMY_MODEL_DUMP") {
+        let dir = std::path::Path::new(&dir);
+        // A failed debug dump must not fail the build.
+        let _ = std::fs::write(dir.join(format!("{name}.rs")), tokens.to_string());
+        let _ = std::fs::write(dir.join(format!("{name}.time")), format!("{took:?}\n"));
     }
 }
