@@ -10,6 +10,11 @@
 //! (t_settle − t_max) / t_max and (second peak − bound) / bound, so that the optimisers' unit
 //! tolerances mean the same thing for each. A response that never settles inside the window
 //! counts as settling at the window's end (a violation, never a silently feasible point).
+//!
+//! The optimisers accept a constraint value up to their tolerance (1e-6 by default) as
+//! satisfied; the constraints they see are therefore offset by [`FEASIBILITY_MARGIN`], so that
+//! what they accept is strictly feasible. Each stage's result is then judged on the true
+//! constraints, re-evaluated.
 
 use crate::experiment::{Experiment, ExperimentError, Metrics};
 use crate::hand::{GearParams, Layout};
@@ -18,6 +23,10 @@ use solver::optimise::{
     self, NelderMeadSettings, OptimError, PatternSearchSettings, Problem, RefineSettings, Space,
     Variable,
 };
+
+/// Added to every relative constraint the optimisers see; larger than their default
+/// constraint tolerance of 1e-6 (2e-6 relative is 0.2 µs on t_settle).
+pub const FEASIBILITY_MARGIN: f64 = 2e-6;
 
 /// Device values k [N m/rad], c [N m s/rad], b [kg m²] (b is 0 and unused without an inerter).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -95,13 +104,15 @@ impl Default for DeviceOptSettings {
 pub struct Stage {
     /// "pattern search", "nelder-mead" or "refine".
     pub name: &'static str,
+    /// The point it returned, in the optimisers' variables (k, c[, b]).
+    pub x: Vec<f64>,
     /// The device it returned.
     pub device: Device,
     /// ψ_peak there [rad].
     pub psi_peak: f64,
-    /// Largest relative constraint violation there (0 if feasible).
+    /// Largest true relative constraint violation there (0 if strictly feasible).
     pub max_violation: f64,
-    /// Evaluations the stage used.
+    /// Evaluations the stage used (its optimiser's, plus the one re-evaluation).
     pub evaluations: usize,
     /// How the stage ended, as its optimiser reported it.
     pub status: String,
@@ -163,6 +174,15 @@ impl Problem for DeviceProblem<'_> {
     }
 
     fn evaluate(&mut self, x: &[f64], c: &mut [f64]) -> f64 {
+        let f = self.true_evaluate(x, c);
+        c.iter_mut().for_each(|ci| *ci += FEASIBILITY_MARGIN);
+        f
+    }
+}
+
+impl DeviceProblem<'_> {
+    /// The scaled objective and the true relative constraints (no margin).
+    fn true_evaluate(&self, x: &[f64], c: &mut [f64]) -> f64 {
         let p = self.device(x).fitted_to(self.gear);
         match self.experiment.psi(&p, self.layout) {
             Ok(m) => {
@@ -214,34 +234,31 @@ pub fn optimise_device(
 
     let mut stages = Vec::new();
     let ps = optimise::pattern_search(&mut problem, &space, &x0, &settings.pattern)?;
-    stages.push(stage(
+    let mut best = stage(
         "pattern search",
         &problem,
         &ps.x,
-        ps.f,
-        ps.max_violation,
         ps.evaluations,
         format!("{:?}", ps.status),
-    ));
-    let mut best = (ps.x.clone(), ps.f, ps.max_violation);
+    );
+    stages.push(best.clone());
 
     if let Some(nm) = &settings.nelder_mead {
-        let r = optimise::nelder_mead(&mut problem, &space, &best.0, nm)?;
-        stages.push(stage(
+        let r = optimise::nelder_mead(&mut problem, &space, &best.x, nm)?;
+        let s = stage(
             "nelder-mead",
             &problem,
             &r.x,
-            r.f,
-            r.max_violation,
             r.evaluations,
             format!("{:?}", r.status),
-        ));
-        if better(r.f, r.max_violation, best.1, best.2) {
-            best = (r.x, r.f, r.max_violation);
+        );
+        if better(&s, &best) {
+            best = s.clone();
         }
+        stages.push(s);
     }
     if let Some(rs) = &settings.refine {
-        let r = optimise::refine(&mut problem, &space, &best.0, rs)?;
+        let r = optimise::refine(&mut problem, &space, &best.x, rs)?;
         let status = format!(
             "{:?} (last QP: {:?}; KKT {})",
             r.status,
@@ -253,57 +270,52 @@ pub fn optimise_device(
                 ))
                 .unwrap_or_else(|| "not evaluated".into())
         );
-        stages.push(stage(
-            "refine",
-            &problem,
-            &r.x,
-            r.f,
-            r.max_violation,
-            r.evaluations,
-            status,
-        ));
-        if better(r.f, r.max_violation, best.1, best.2) {
-            best = (r.x, r.f, r.max_violation);
+        let s = stage("refine", &problem, &r.x, r.evaluations, status);
+        if better(&s, &best) {
+            best = s.clone();
         }
+        stages.push(s);
     }
 
-    let device = problem.device(&best.0);
+    let device = best.device;
     let metrics = experiment.evaluate(&device.fitted_to(gear), layout)?;
     Ok(DeviceOptimum {
         layout,
         device,
         metrics,
-        feasible: best.2 <= 0.0,
+        feasible: best.max_violation <= 0.0,
         evaluations: stages.iter().map(|s| s.evaluations).sum(),
         stages,
     })
 }
 
 /// Feasible beats infeasible; among feasible, lower ψ_peak; among infeasible, less violation.
-fn better(f: f64, viol: f64, best_f: f64, best_viol: f64) -> bool {
-    match (viol <= 0.0, best_viol <= 0.0) {
-        (true, true) => f < best_f,
+fn better(a: &Stage, b: &Stage) -> bool {
+    match (a.max_violation <= 0.0, b.max_violation <= 0.0) {
+        (true, true) => a.psi_peak < b.psi_peak,
         (true, false) => true,
         (false, true) => false,
-        (false, false) => viol < best_viol,
+        (false, false) => a.max_violation < b.max_violation,
     }
 }
 
+/// A stage's result, judged on the true constraints (one re-evaluation of its point).
 fn stage(
     name: &'static str,
     problem: &DeviceProblem<'_>,
     x: &[f64],
-    f: f64,
-    max_violation: f64,
     evaluations: usize,
     status: String,
 ) -> Stage {
+    let mut c = vec![0.0; problem.num_constraints()];
+    let f = problem.true_evaluate(x, &mut c);
     Stage {
         name,
+        x: x.to_vec(),
         device: problem.device(x),
         psi_peak: f * paper::PSI_PEAK_NOMINAL,
-        max_violation,
-        evaluations,
+        max_violation: optimise::max_violation(&c),
+        evaluations: evaluations + 1,
         status,
     }
 }

@@ -137,25 +137,25 @@ pub struct GearParams {
 }
 
 impl Default for GearParams {
-    /// MODEL.md's Table 1, the identified starting point (`shared/starting-point.json`, full
-    /// precision) and the default device; b = 0.
+    /// MODEL.md's Table 1, the shipped identified set (`data/identified.json`, see
+    /// PARAMETERS.md) and the default device; b = 0.
     fn default() -> Self {
         GearParams {
             I_psi_tot: 72.2315939306741,
-            m1: 576.5521712695502,
+            m1: 578.9498055237244,
             e: 0.02874251606728535,
-            s: 0.642528634834501,
+            s: 0.6428572012080882,
             f_a: 1.0,
             f_a1: 1.4591492732145386,
             I_phi: 47.00753974592669,
             m_f: 312.0948735740018,
-            I_yb: 11.16082918724466,
-            r: 0.4355591430560425,
-            C_Fa: 2202852.925700785,
-            C_Ma: 10455.297663074214,
+            I_yb: 11.139723950199873,
+            r: 0.4352122184211337,
+            C_Fa: 2201717.222391141,
+            C_Ma: 11034.458005578434,
             sigma: 0.3732179389176278,
-            a: 0.16414752532582938,
-            F_z0: 80044.53702872767,
+            a: 0.15774941111723714,
+            F_z0: 80044.53702872769,
             c_psi: 1.06e3,
             c_phi: 540.0,
             k_v: 8.64e5,
@@ -196,6 +196,25 @@ pub enum HandParamError {
 }
 
 impl GearParams {
+    /// MODEL.md's Table 1 with MODEL.md's identified starting point
+    /// (`data/starting-point.json`, a copy of `shared/starting-point.json`) for the unknowns,
+    /// and the default device: the set MODEL.md's reported numbers were computed on.
+    pub fn starting_point() -> Self {
+        let mut p = GearParams::default();
+        let text = include_str!("../data/starting-point.json");
+        // The file ships with the crate and a unit test checks that every value lands; a name
+        // it did not know would be skipped, never mis-assigned.
+        if let Ok(serde_json::Value::Object(map)) = serde_json::from_str::<serde_json::Value>(text)
+        {
+            for (name, value) in map {
+                if let Some(v) = value.as_f64() {
+                    p.set(&name, v);
+                }
+            }
+        }
+        p
+    }
+
     /// `(name, value)` for every parameter, in MODEL.md's order.
     pub fn values(&self) -> [(&'static str, f64); 26] {
         [
@@ -619,6 +638,20 @@ mod tests {
         }
         assert!(!p.set("sigm", 1.0));
         assert_eq!(p.get("Omega"), None);
+    }
+
+    #[test]
+    fn starting_point_sets_every_value_of_the_file() {
+        let text = include_str!("../data/starting-point.json");
+        let map: serde_json::Map<String, serde_json::Value> = serde_json::from_str(text).unwrap();
+        assert_eq!(map.len(), 16);
+        let p = GearParams::starting_point();
+        for (name, value) in map {
+            assert_eq!(p.get(&name), value.as_f64(), "{name}");
+        }
+        // MODEL.md's printed starting point, spot-checked by hand.
+        assert_eq!(p.I_psi_tot, 72.2315939306741);
+        assert_eq!(p.tau1, 72.0);
     }
 
     #[test]

@@ -21,6 +21,12 @@ fn assert_user_error(o: &Output, needle: &str) {
     assert!(!err.contains("panicked"), "panic: {err}");
 }
 
+/// MODEL.md's starting point as a parameter file, so that outputs can be checked against the
+/// numbers MODEL.md prints for it.
+fn starting_point() -> String {
+    format!("{}/data/starting-point.json", env!("CARGO_MANIFEST_DIR"))
+}
+
 fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("shimmy-cli-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -31,7 +37,8 @@ fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
 
 #[test]
 fn simulate_json_has_the_documented_fields() {
-    let o = shimmy(&["simulate", "--layout", "default", "--json"]);
+    let sp = starting_point();
+    let o = shimmy(&["simulate", "--layout", "default", "--params", &sp, "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     for key in [
@@ -103,7 +110,12 @@ fn unreadable_file_is_named() {
 
 #[test]
 fn params_file_is_applied() {
-    let path = temp_file("good.json", "{ \"k\": 1.43e5, \"c\": 1.18e4 }");
+    // The starting point with the paper's S1† device, as one JSON table.
+    let mut table: serde_json::Map<String, serde_json::Value> =
+        serde_json::from_str(&std::fs::read_to_string(starting_point()).unwrap()).unwrap();
+    table.insert("k".into(), 1.43e5.into());
+    table.insert("c".into(), 1.18e4.into());
+    let path = temp_file("good.json", &serde_json::Value::Object(table).to_string());
     let o = shimmy(&[
         "simulate",
         "--layout",

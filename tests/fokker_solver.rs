@@ -56,10 +56,17 @@ fn exact_dp5_and_rk4_agree_on_psi_to_1e_9_rad() {
 }
 
 #[test]
-fn default_gear_is_stable_at_50_m_per_s() {
+fn shipped_gear_is_stable_at_50_m_per_s() {
+    let m = FokkerS1::new(&GearParams::default()).unwrap();
+    let ev = stability::eigenvalues(&m.state_matrix()).unwrap();
+    assert!(ev.iter().all(|z| z.re < 0.0), "unstable: {ev:?}");
+}
+
+#[test]
+fn starting_point_gear_is_stable_at_50_m_per_s() {
     // The paper treats the gear as free of instability; MODEL.md's starting point gives a
     // largest real part of −9.0 s⁻¹.
-    let m = FokkerS1::new(&GearParams::default()).unwrap();
+    let m = FokkerS1::new(&GearParams::starting_point()).unwrap();
     let ev = stability::eigenvalues(&m.state_matrix()).unwrap();
     assert_eq!(ev.len(), 8);
     let max_re = ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);

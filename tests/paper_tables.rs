@@ -15,11 +15,11 @@ use solver::optimise::{self, Problem, RefineSettings, Space, Variable};
 /// The residuals PARAMETERS.md documents for the shipped set where it misses the paper's
 /// rounding: (case, ψ_peak residual [rad], t_settle residual [s]). `None`: within rounding.
 const DOCUMENTED: [(Case, Option<f64>, Option<f64>); 5] = [
-    (Case::Default, None, Some(0.0007)),
-    (Case::S1, None, Some(0.0007)),
-    (Case::S2, Some(0.00009), None),
+    (Case::Default, None, None),
+    (Case::S1, None, Some(0.0006)),
+    (Case::S2, Some(0.00008), None),
     (Case::S1Dagger, None, None),
-    (Case::S2Dagger, Some(0.00009), None),
+    (Case::S2Dagger, Some(0.0001), None),
 ];
 
 fn gear() -> GearParams {
