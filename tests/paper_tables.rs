@@ -226,7 +226,7 @@ fn reducing_the_trail_improves_psi_peak_by_up_to_about_14_percent() {
     }
     // ... and removing it gives the paper's "up to 14.0 %" below 0.015 rad, i.e. 0.0129 rad
     // within rounding (MODEL.md reads the bound at t_e* = 0). Note that on this gear ψ_peak is
-    // not monotone in e: its minimum lies near t_e* = 0.6 (PARAMETERS.md).
+    // not monotone in e: its minimum lies near t_e* = 0.5 (PARAMETERS.md).
     let removed = peak(0.0);
     assert!(
         paper::Reported {
