@@ -203,3 +203,36 @@ fn params_reject_bad_values_by_name() {
     assert_eq!(Fokker100S1Params::PARAM_NAMES.len(), 25);
     assert_eq!(Fokker100S2Params::PARAM_NAMES.len(), 26);
 }
+
+#[test]
+fn energies_match_model_md() {
+    let p = Fokker100S2Params::default();
+    let m = Fokker100S2::new(p).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    for _ in 0..20 {
+        let x = nalgebra::SVector::<f64, 9>::from_fn(|_, _| rng.random_range(-0.1..0.1));
+        let s = |n: &str| x[m.state_index(n).unwrap()];
+        let (psi, eta, phi, eps) = (s("psi"), s("eta"), s("phi"), s("eps"));
+        let (dpsi, deta, dphi, deps) = (s("d_psi"), s("d_eta"), s("d_phi"), s("d_eps"));
+        // MODEL.md, "Read as energies".
+        let t = 0.5 * p.I_psi_tot * dpsi * dpsi
+            + p.m1 * p.e * p.f_a * dpsi * deta
+            + 0.5 * p.m_f * deta * deta
+            + 0.5 * p.I_phi * (dphi + p.f_a1 * deta).powi(2)
+            + 0.5 * p.b * deps * deps;
+        let v = 0.5 * p.tau1 * p.tau1 * p.m_f * eta * eta
+            + 0.5 * p.k_phi * phi * phi
+            + 2.0 * 0.5 * p.k_v * (p.s / 2.0 * (p.f_a1 * eta + phi)).powi(2)
+            + 0.5 * p.k_psi * (psi - eps).powi(2)
+            + 0.5 * p.k * eps * eps;
+        // Sums of a few positive and mixed-sign products: rounding only.
+        assert!(
+            (m.kinetic_energy(&x) - t).abs() <= 1e-12 * t.abs().max(1e-12),
+            "T"
+        );
+        assert!(
+            (m.potential_energy(&x) - v).abs() <= 1e-12 * v.abs().max(1e-12),
+            "V"
+        );
+    }
+}
