@@ -20,8 +20,8 @@
 //! `spring(k) | damper(c) | inerter(b)` for [`Fokker100S2`] (the inerter gives ε inertia:
 //! two states `eps`, `d_eps`, 9 in all).
 //!
-//! Defaults: Table 1 of MODEL.md and the identified starting point
-//! (`starting-point.json`, full precision). `tau1 = 72.0` is read as an angular frequency
+//! Defaults: Table 1 of MODEL.md and the shipped identified set (`data/identified.json`,
+//! found by `shimmy calibrate` from MODEL.md's starting point; see PARAMETERS.md). `tau1 = 72.0` is read as an angular frequency
 //! in rad/s although the paper's Table 1 prints "72.0 Hz": MODEL.md ("The reading of τ₁")
 //! shows that this reading fits the paper's reported results far better; the other reading
 //! is `tau1 = 452.39`. Device defaults: the default damper (k = 1.85e5 N m/rad,
