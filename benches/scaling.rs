@@ -67,15 +67,15 @@ fn chain_spec(n: usize) -> Spec {
     let names: Vec<String> = (0..n).map(|i| format!("x{i}")).collect();
     let refs: Vec<&str> = names.iter().map(String::as_str).collect();
     s.coords(&refs);
-    for i in 0..n {
+    for (i, name) in names.iter().enumerate() {
         let stretch = if i == 0 {
-            "x0".to_string()
+            name.clone()
         } else {
-            format!("x{i} - x{}", i - 1)
+            format!("{name} - x{}", i - 1)
         };
         s.add(ElementKind::Mass {
             m: ex("m"),
-            on: ex(&names[i]),
+            on: ex(name),
         });
         s.add(ElementKind::Spring {
             k: ex("k"),
@@ -597,7 +597,7 @@ fn plot(path: &Path, fam: &Family, times: &[Vec<Option<f64>>]) {
         .y_label("median time (s)")
         .x_scale(Scale::Log10)
         .y_scale(Scale::Log10)
-        .legend(LegendPosition::TopLeft);
+        .legend(LegendPosition::Auto);
     for ((name, marker), ys) in names.iter().zip(markers).zip(times) {
         let (x, y) = points(&xs, ys);
         if !x.is_empty() {
@@ -629,7 +629,7 @@ fn plot_sizes(path: &Path) {
         .y_label("tokens of the expansion")
         .x_scale(Scale::Log10)
         .y_scale(Scale::Log10)
-        .legend(LegendPosition::TopLeft);
+        .legend(LegendPosition::Auto);
     for fam in families() {
         let xs: Vec<usize> = fam.rows.iter().map(|r| r.0).collect();
         let ys: Vec<Option<f64>> = fam
