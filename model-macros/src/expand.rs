@@ -1,7 +1,8 @@
 //! Code generation: the parameter struct, the model struct, its first-order equations and
 //! the solver trait impls, from a derived [`Reduced`] model.
 //!
-//! Every parameter-only quantity is computed once in `new`: derived parameters, the entries
+//! Every parameter-only quantity is computed once in `new`, all of them by one straight-line
+//! program with shared subexpressions evaluated once (`model_spec::cse`): derived parameters, the entries
 //! of the state matrix A (linear models), the parameter-only coefficient of every state
 //! monomial of the rates (nonlinear models) and the inverses of constant numeric mass-matrix
 //! blocks. `rhs` then does state arithmetic only: for a linear model the unrolled product of
@@ -11,6 +12,7 @@
 use std::collections::BTreeMap;
 
 use model_spec::Reduced;
+use model_spec::cse::{Op, Operand, Program};
 use model_spec::expr::{Atom, Coef, Expr, Mono, Sym, Term};
 use model_spec::reduce::StateKind;
 use proc_macro2::{Literal, TokenStream};
@@ -28,6 +30,111 @@ fn lit(x: f64) -> TokenStream {
     } else {
         quote!(#l)
     }
+}
+
+/// The parameter-only expressions `new` computes, evaluated together by one CSE program.
+#[derive(Default)]
+struct Precomputed {
+    exprs: Vec<Expr>,
+}
+
+impl Precomputed {
+    /// Registers `e`; its value is output `i` of the program.
+    fn add(&mut self, e: &Expr) -> usize {
+        self.exprs.push(e.clone());
+        self.exprs.len() - 1
+    }
+}
+
+/// The program as `let` statements (`__c<k>`), and the value of each output.
+fn render(
+    prog: &Program,
+    leaf: &impl Fn(&Sym) -> TokenStream,
+) -> (Vec<TokenStream>, Vec<TokenStream>) {
+    let slot = |k: usize| format_ident!("__c{}", k);
+    let operand = |o: &Operand| match o {
+        Operand::Const(c) => lit(*c),
+        Operand::Sym(s) => leaf(s),
+        Operand::Slot(k) => {
+            let i = slot(*k);
+            quote!(#i)
+        }
+    };
+    let lets = prog
+        .ops
+        .iter()
+        .enumerate()
+        .map(|(k, op)| {
+            let value = match op {
+                Op::Product {
+                    coef,
+                    factors,
+                    divisor,
+                } => {
+                    let mut fs: Vec<TokenStream> = factors.iter().map(operand).collect();
+                    if fs.is_empty() || coef.abs() != 1.0 {
+                        fs.insert(0, lit(coef.abs()));
+                    }
+                    let (first, rest) = (&fs[0], &fs[1..]);
+                    let mut p = quote!(#first #(* #rest)*);
+                    if let Some(d) = divisor {
+                        let d = operand(d);
+                        p = quote!(#p / #d);
+                    }
+                    if coef.is_sign_negative() {
+                        quote!(-(#p))
+                    } else {
+                        p
+                    }
+                }
+                Op::Sum(terms) => {
+                    let mut out = TokenStream::new();
+                    for (i, (c, x)) in terms.iter().enumerate() {
+                        let (neg, mag) = match x {
+                            Operand::Const(v) => ((c * v).is_sign_negative(), lit((c * v).abs())),
+                            _ => {
+                                let x = operand(x);
+                                let m = if c.abs() == 1.0 {
+                                    x
+                                } else {
+                                    let a = lit(c.abs());
+                                    quote!(#a * #x)
+                                };
+                                (c.is_sign_negative(), m)
+                            }
+                        };
+                        out.extend(match (i, neg) {
+                            (0, false) => mag,
+                            (0, true) => quote!(-#mag),
+                            (_, false) => quote!(+ #mag),
+                            (_, true) => quote!(- #mag),
+                        });
+                    }
+                    out
+                }
+                Op::Powi(x, n) => {
+                    let x = operand(x);
+                    quote!(#x.powi(#n))
+                }
+                Op::Sin(x) => {
+                    let x = operand(x);
+                    quote!(#x.sin())
+                }
+                Op::Cos(x) => {
+                    let x = operand(x);
+                    quote!(#x.cos())
+                }
+                Op::Sqrt(x) => {
+                    let x = operand(x);
+                    quote!(#x.sqrt())
+                }
+            };
+            let i = slot(k);
+            quote!(let #i: f64 = #value;)
+        })
+        .collect();
+    let outputs = prog.outputs.iter().map(operand).collect();
+    (lets, outputs)
 }
 
 fn code(e: &Expr, name: &impl Fn(&Sym) -> String) -> TokenStream {
@@ -49,10 +156,15 @@ impl Names<'_> {
         }
     }
 
-    /// Parameters from `self.v`, states from `x`, time `t`.
+    /// Base parameters from `self.params`, derived ones from `self.derived`, states from
+    /// `x`, time `t`.
     fn runtime(&self, s: &Sym) -> String {
+        let sys = &self.red.system;
         match s {
-            Sym::Param(i) => format!("self.v[{i}]"),
+            Sym::Param(i) if (*i as usize) < sys.n_base => {
+                format!("self.params.{}", sys.params[*i as usize].name)
+            }
+            Sym::Param(i) => format!("self.derived[{}]", *i as usize - sys.n_base),
             Sym::Time => "t".into(),
             _ => match self.red.state_index(s) {
                 Some(k) => format!("x[{k}]"),
@@ -156,7 +268,6 @@ pub fn expand(model: &Model, red: &Reduced) -> TokenStream {
     let n = red.states.len();
     let base = &sys.params[..sys.n_base];
     let derived = &sys.params[sys.n_base..];
-    let nv = sys.params.len();
 
     // ---- parameter struct
     let fields = base.iter().map(|p| {
@@ -217,30 +328,37 @@ pub fn expand(model: &Model, red: &Reduced) -> TokenStream {
     }
 
     // ---- construction: derived parameters, checks
+    // The success path tests everything with one branch per stage (`&` of all conditions);
+    // only a failure runs the checks one by one, in declaration order, to name the culprit.
+    let base_ok = base.iter().map(|p| {
+        let f = format_ident!("{}", p.name);
+        if p.positive {
+            quote!(& #f.is_finite() & (#f > 0.0))
+        } else {
+            quote!(& #f.is_finite())
+        }
+    });
     let derived_lets = derived.iter().map(|d| {
         let f = format_ident!("{}", d.name);
         let e = code(d.derived.as_ref().expect("derived"), &|s| names.local(s));
-        let s = &d.name;
-        quote!(
-            let #f: f64 = #e;
-            ::model_spec::runtime::check_value(#s, #f, false)?;
-        )
+        quote!(let #f: f64 = #e;)
     });
-    let all_idents: Vec<_> = sys
-        .params
+    let derived_ok = derived.iter().map(|d| {
+        let f = format_ident!("{}", d.name);
+        quote!(& #f.is_finite())
+    });
+    let derived_checks = derived.iter().map(|d| {
+        let f = format_ident!("{}", d.name);
+        let s = &d.name;
+        quote!(::model_spec::runtime::check_value(#s, #f, false)?;)
+    });
+    let derived_idents: Vec<_> = derived
         .iter()
         .map(|p| format_ident!("{}", p.name))
         .collect();
-    let det_checks = red.determinants.iter().map(|d| {
-        let e = code(&d.det, &|s| names.local(s));
-        let what = d.coords.join(", ");
-        quote!({
-            let __det: f64 = #e;
-            if !(__det != 0.0 && __det.is_finite()) {
-                return ::core::result::Result::Err(::model_spec::runtime::ParamError::Singular { what: #what.to_string() });
-            }
-        })
-    });
+    let nd = derived.len();
+    let mut pre = Precomputed::default();
+    let det_idx: Vec<usize> = red.determinants.iter().map(|d| pre.add(&d.det)).collect();
 
     let state_names: Vec<&str> = red.states.iter().map(|s| s.name.as_str()).collect();
     let mut consts = Consts {
@@ -250,7 +368,10 @@ pub fn expand(model: &Model, red: &Reduced) -> TokenStream {
     let linear = red.linear.as_ref();
 
     // ---- rhs, state matrix, jacobian
-    let mut new_extra = Vec::new(); // statements in `new` after the derived parameters
+    // Statements in `new` after the checks, given the values of the precomputed expressions.
+    // (`constant[k]`: value `k` is a literal.)
+    type Deferred = Box<dyn Fn(&[TokenStream], &[bool]) -> TokenStream>;
+    let mut new_extra: Vec<Deferred> = Vec::new();
     let mut struct_fields = Vec::new();
     let mut init_fields = Vec::new();
     let rhs_body;
@@ -274,8 +395,7 @@ pub fn expand(model: &Model, red: &Reduced) -> TokenStream {
                             Some(c) if c == Coef::int(-1) => terms.push(quote!(-x[#j])),
                             _ => terms.push(quote!(self.a[(#i, #j)] * x[#j])),
                         }
-                        let v = code(e, &|s| names.local(s));
-                        entries.push(quote!(__a[(#i, #j)] = #v;));
+                        entries.push((i, j, pre.add(e)));
                     }
                 }
                 None => {
@@ -292,43 +412,76 @@ pub fn expand(model: &Model, red: &Reduced) -> TokenStream {
             };
             rows_code.push(quote!(dx[#i] = #sum;));
         }
-        let mut blocks = Vec::new();
-        for (b, jr) in red.numeric.iter().zip(&lin.block_jacobians) {
-            let m = b.states.len();
-            let jm = b
-                .matrix
-                .iter()
-                .flatten()
-                .map(|e| code(e, &|s| names.local(s)));
-            let rm = jr.iter().flatten().map(|e| code(e, &|s| names.local(s)));
-            let what = b.coords.join(", ");
-            let rows = b
-                .states
-                .iter()
-                .enumerate()
-                .map(|(k, s)| quote!(__a.set_row(#s, &__z.row(#k));));
-            blocks.push(quote!({
-                let __jm = ::nalgebra::SMatrix::<f64, #m, #m>::from_row_slice(&[#(#jm),*]);
-                let __rm = ::nalgebra::SMatrix::<f64, #m, #n>::from_row_slice(&[#(#rm),*]);
-                let __z = __jm.lu().solve(&__rm).ok_or_else(|| ::model_spec::runtime::ParamError::Singular { what: #what.to_string() })?;
-                #(#rows)*
-            }));
+        struct Block {
+            m: usize,
+            jm: Vec<usize>,
+            rm: Vec<usize>,
+            what: String,
+            states: Vec<usize>,
         }
-        new_extra.push(quote!(
-            let mut __a = ::nalgebra::SMatrix::<f64, #n, #n>::zeros();
-            #(#entries)*
-            #(#blocks)*
-            for __i in 0..#n {
-                for __j in 0..#n {
-                    if !__a[(__i, __j)].is_finite() {
-                        return ::core::result::Result::Err(::model_spec::runtime::ParamError::NonFinite {
-                            name: ::std::format!("A[{}, {}]", Self::STATE_NAMES[__i], Self::STATE_NAMES[__j]),
-                            value: __a[(__i, __j)],
-                        });
+        let blocks: Vec<Block> = red
+            .numeric
+            .iter()
+            .zip(&lin.block_jacobians)
+            .map(|(b, jr)| Block {
+                m: b.states.len(),
+                jm: b.matrix.iter().flatten().map(|e| pre.add(e)).collect(),
+                rm: jr.iter().flatten().map(|e| pre.add(e)).collect(),
+                what: b.coords.join(", "),
+                states: b.states.clone(),
+            })
+            .collect();
+        new_extra.push(Box::new(move |v: &[TokenStream], constant: &[bool]| {
+            let sets = entries.iter().map(|&(i, j, k)| {
+                let x = &v[k];
+                quote!(__a[(#i, #j)] = #x;)
+            });
+            let block_code = blocks.iter().map(|b| {
+                let Block { m, what, .. } = b;
+                let jm = b.jm.iter().map(|&k| &v[k]);
+                let rm = b.rm.iter().map(|&k| &v[k]);
+                let rows = b
+                    .states
+                    .iter()
+                    .enumerate()
+                    .map(|(k, s)| quote!(__a.set_row(#s, &__z.row(#k));));
+                quote!({
+                    let __jm = ::nalgebra::SMatrix::<f64, #m, #m>::from_row_slice(&[#(#jm),*]);
+                    let __rm = ::nalgebra::SMatrix::<f64, #m, #n>::from_row_slice(&[#(#rm),*]);
+                    let __z = __jm.lu().solve(&__rm).ok_or_else(|| ::model_spec::runtime::ParamError::Singular { what: #what.to_string() })?;
+                    #(#rows)*
+                })
+            });
+            // Finiteness of every computed entry (constant entries are finite literals),
+            // tested on the values themselves; rows of numeric blocks on the matrix.
+            let entries_ok = entries
+                .iter()
+                .filter(|&&(_, _, k)| !constant[k])
+                .map(|&(_, _, k)| {
+                    let x = &v[k];
+                    quote!(& #x.is_finite())
+                });
+            let blocks_ok = (!blocks.is_empty()).then(|| {
+                quote!(& __a.as_slice().iter().fold(true, |__ok, __x| __ok & __x.is_finite()))
+            });
+            quote!(
+                let mut __a = ::nalgebra::SMatrix::<f64, #n, #n>::zeros();
+                #(#sets)*
+                #(#block_code)*
+                if !(true #(#entries_ok)* #blocks_ok) {
+                    for __i in 0..#n {
+                        for __j in 0..#n {
+                            if !__a[(__i, __j)].is_finite() {
+                                return ::core::result::Result::Err(::model_spec::runtime::ParamError::NonFinite {
+                                    name: ::std::format!("A[{}, {}]", Self::STATE_NAMES[__i], Self::STATE_NAMES[__j]),
+                                    value: __a[(__i, __j)],
+                                });
+                            }
+                        }
                     }
                 }
-            }
-        ));
+            )
+        }));
         struct_fields.push(quote!(a: ::nalgebra::SMatrix<f64, #n, #n>,));
         init_fields.push(quote!(a: __a,));
         rhs_body = if unrolled <= UNROLL_MAX {
@@ -363,16 +516,16 @@ pub fn expand(model: &Model, red: &Reduced) -> TokenStream {
             if b.constant {
                 let f = format_ident!("jinv{}", bi);
                 let local = format_ident!("__jinv{}", bi);
-                let jm = b
-                    .matrix
-                    .iter()
-                    .flatten()
-                    .map(|e| code(e, &|s| names.local(s)));
-                new_extra.push(quote!(
-                    let #local = ::nalgebra::SMatrix::<f64, #m, #m>::from_row_slice(&[#(#jm),*])
-                        .try_inverse()
-                        .ok_or_else(|| ::model_spec::runtime::ParamError::Singular { what: #what.to_string() })?;
-                ));
+                let jm: Vec<usize> = b.matrix.iter().flatten().map(|e| pre.add(e)).collect();
+                let (what, local_in) = (what.clone(), local.clone());
+                new_extra.push(Box::new(move |v: &[TokenStream], _: &[bool]| {
+                    let jm = jm.iter().map(|&k| &v[k]);
+                    quote!(
+                        let #local_in = ::nalgebra::SMatrix::<f64, #m, #m>::from_row_slice(&[#(#jm),*])
+                            .try_inverse()
+                            .ok_or_else(|| ::model_spec::runtime::ParamError::Singular { what: #what.to_string() })?;
+                    )
+                }));
                 struct_fields.push(quote!(#f: ::nalgebra::SMatrix<f64, #m, #m>,));
                 init_fields.push(quote!(#f: #local,));
                 stmts.push(quote!({
@@ -436,7 +589,36 @@ pub fn expand(model: &Model, red: &Reduced) -> TokenStream {
         };
     }
     let nk = consts.list.len();
-    let k_values = consts.list.iter().map(|e| code(e, &|s| names.local(s)));
+    let k_idx: Vec<usize> = consts.list.iter().map(|e| pre.add(e)).collect();
+    // Every parameter-only value of `new`, with shared work done once (model_spec::cse).
+    let prog = Program::compile(&pre.exprs);
+    let (pre_lets, vals) = render(&prog, &|s| match s {
+        Sym::Param(i) => {
+            let f = format_ident!("{}", sys.params[*i as usize].name);
+            quote!(#f)
+        }
+        _ => quote!(f64::NAN),
+    });
+    let k_values = k_idx.iter().map(|&k| &vals[k]);
+    let det_ok = det_idx.iter().map(|&k| {
+        let d = &vals[k];
+        quote!(& (#d != 0.0) & #d.is_finite())
+    });
+    let det_checks = red.determinants.iter().zip(&det_idx).map(|(d, &k)| {
+        let v = &vals[k];
+        let what = d.coords.join(", ");
+        quote!(
+            if !(#v != 0.0 && #v.is_finite()) {
+                return ::core::result::Result::Err(::model_spec::runtime::ParamError::Singular { what: #what.to_string() });
+            }
+        )
+    });
+    let constant: Vec<bool> = prog
+        .outputs
+        .iter()
+        .map(|o| matches!(o, Operand::Const(_)))
+        .collect();
+    let new_extra: Vec<TokenStream> = new_extra.iter().map(|f| f(&vals, &constant)).collect();
     let kinetic = code(&red.kinetic, &|s| names.runtime(s));
     let potential = code(&red.potential, &|s| names.runtime(s));
     let initial = red.initial.iter().map(|v| lit(*v));
@@ -528,7 +710,7 @@ pub fn expand(model: &Model, red: &Reduced) -> TokenStream {
         #[derive(Debug, Clone)]
         #vis struct #ident {
             params: #params_ident,
-            v: [f64; #nv],
+            derived: [f64; #nd],
             k: [f64; #nk],
             #(#struct_fields)*
         }
@@ -541,24 +723,32 @@ pub fn expand(model: &Model, red: &Reduced) -> TokenStream {
 
             /// Builds the model: validates the parameters and precomputes every
             /// parameter-only quantity (derived parameters, coefficients, inverses).
-            #[allow(non_snake_case, unused_variables, clippy::all)]
+            #[allow(non_snake_case, unused_variables, unused_parens, clippy::all)]
             pub fn new(__params: #params_ident) -> ::core::result::Result<Self, ::model_spec::runtime::ParamError> {
-                __params.validate()?;
                 let #params_ident { #(#field_idents),* } = __params;
+                if !(true #(#base_ok)*) {
+                    __params.validate()?;
+                }
                 #(#derived_lets)*
-                #(#det_checks)*
-                let __v: [f64; #nv] = [#(#all_idents),*];
+                #(#pre_lets)*
+                if !(true #(#derived_ok)* #(#det_ok)*) {
+                    #(#derived_checks)*
+                    #(#det_checks)*
+                }
+                let __derived: [f64; #nd] = [#(#derived_idents),*];
                 #(#new_extra)*
                 let __k: [f64; #nk] = [#(#k_values),*];
-                for (__i, __value) in __k.iter().enumerate() {
-                    if !__value.is_finite() {
-                        return ::core::result::Result::Err(::model_spec::runtime::ParamError::NonFinite {
-                            name: ::std::format!("precomputed coefficient {}", __i),
-                            value: *__value,
-                        });
+                if !__k.as_slice().iter().fold(true, |__ok, __x| __ok & __x.is_finite()) {
+                    for (__i, __value) in __k.iter().enumerate() {
+                        if !__value.is_finite() {
+                            return ::core::result::Result::Err(::model_spec::runtime::ParamError::NonFinite {
+                                name: ::std::format!("precomputed coefficient {}", __i),
+                                value: *__value,
+                            });
+                        }
                     }
                 }
-                ::core::result::Result::Ok(Self { params: __params, v: __v, k: __k, #(#init_fields)* })
+                ::core::result::Result::Ok(Self { params: __params, derived: __derived, k: __k, #(#init_fields)* })
             }
 
             /// The parameters the model was built with.

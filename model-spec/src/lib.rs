@@ -17,10 +17,12 @@
 //!
 //! Modules, in pipeline order: [`expr`] (symbolic expressions), [`spec`] (the data model),
 //! [`network`] (series/parallel devices), [`lagrange`] (names, energies, equations),
-//! [`reduce`] (first-order form), [`error`] (typed errors with origins), [`runtime`] (types
+//! [`reduce`] (first-order form), [`cse`] (shared evaluation of many expressions, for code
+//! generation), [`error`] (typed errors with origins), [`runtime`] (types
 //! generated code uses).
 #![warn(missing_docs)]
 
+pub mod cse;
 pub mod error;
 pub mod expr;
 pub mod lagrange;
