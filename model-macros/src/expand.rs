@@ -1,11 +1,12 @@
 //! Code generation: the parameter struct, the model struct, its first-order equations and
 //! the solver trait impls, from a derived [`Reduced`] model.
 //!
-//! Every parameter-only quantity is computed once in `new`, all of them by one straight-line
-//! program with shared subexpressions evaluated once (`model_spec::cse`): derived parameters, the entries
+//! Every parameter-only quantity is computed once in `new`: derived parameters, the entries
 //! of the state matrix A (linear models), the parameter-only coefficient of every state
 //! monomial of the rates (nonlinear models) and the inverses of constant numeric mass-matrix
-//! blocks. `rhs` then does state arithmetic only: for a linear model the unrolled product of
+//! blocks. All but the derived parameters (kept as written in the spec) are evaluated by one
+//! straight-line program in which shared subexpressions — a mass block's determinant, its
+//! reciprocal, repeated parameter products — are computed once (`model_spec::cse`). `rhs` then does state arithmetic only: for a linear model the unrolled product of
 //! A's structurally non-zero entries with x (entries ±1 without a multiplication), or a dense
 //! matrix-vector product when A is large and dense.
 
