@@ -266,6 +266,8 @@ pub struct Fit {
 
 /// The fit of every target on gear `p`.
 pub fn fits(p: &GearParams, targets: &[Target], experiment: &Experiment) -> Vec<Fit> {
+    let resolved = experiment.resolved(p);
+    let experiment = resolved.as_ref().unwrap_or(experiment);
     targets
         .iter()
         .map(|t| {
@@ -394,9 +396,14 @@ impl Residuals for TargetResiduals<'_> {
 
     fn residuals(&mut self, x: &[f64], r: &mut [f64]) {
         let p = self.params(x);
+        // The band reference belongs to the nominal gear p: resolved once for all targets. A
+        // rejected parameter set is infinitely far from every target.
+        let Ok(experiment) = self.experiment.resolved(&p) else {
+            r.iter_mut().for_each(|ri| *ri = f64::INFINITY);
+            return;
+        };
         for (ri, t) in r.iter_mut().zip(self.targets) {
-            // A rejected parameter set is infinitely far from every target.
-            *ri = measure(&p, t, self.experiment).map_or(f64::INFINITY, |v| t.reported.misfit(v));
+            *ri = measure(&p, t, &experiment).map_or(f64::INFINITY, |v| t.reported.misfit(v));
         }
     }
 }

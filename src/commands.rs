@@ -328,7 +328,6 @@ pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<(), CliError>
     let gear = gear_params(&a.params, layout)?;
     let range = speed_range(&a.speed_range)?;
     let scan = study::stability_scan(&gear, layout, range).map_err(CliError::msg)?;
-    let modes = nominal_modes(&scan.eigenvalues);
     if a.json {
         print_json(
             out,
@@ -336,7 +335,7 @@ pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<(), CliError>
                 "layout": layout.name(),
                 "speed": gear.V,
                 "eigenvalues": scan.eigenvalues,
-                "modes": modes.iter().map(|(f, z, re)| json!({"frequency_hz": f, "damping_ratio": z, "real_part": re})).collect::<Vec<_>>(),
+                "modes": scan.modes,
                 "critical_speed": scan.critical_speed,
                 "status": scan.status,
                 "scan": { "speed": scan.speed, "max_real_part": scan.max_real_part, "min_damping_ratio": scan.min_damping_ratio },
@@ -344,10 +343,13 @@ pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<(), CliError>
         )
     } else {
         write_line(out, &format!("modes at V = {} m/s ({layout}):", gear.V))?;
-        for (f, z, re) in &modes {
+        for md in &scan.modes {
             write_line(
                 out,
-                &format!("  {f:9.3} Hz   damping ratio {z:8.4}   Re {re:10.3} 1/s"),
+                &format!(
+                    "  {:9.3} Hz   damping ratio {:8.4}   Re {:10.3} 1/s",
+                    md.frequency_hz, md.damping_ratio, md.real_part
+                ),
             )?;
         }
         write_line(
@@ -355,19 +357,6 @@ pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<(), CliError>
             &format!("speed range {}..{} m/s: {}", range.0, range.1, scan.status),
         )
     }
-}
-
-/// (frequency [Hz], damping ratio, real part) of each mode (one per conjugate pair).
-fn nominal_modes(eigenvalues: &[[f64; 2]]) -> Vec<(f64, f64, f64)> {
-    eigenvalues
-        .iter()
-        .filter(|z| z[1] >= 0.0)
-        .map(|z| {
-            let wn = (z[0] * z[0] + z[1] * z[1]).sqrt();
-            let zeta = if wn > 0.0 { -z[0] / wn } else { 1.0 };
-            (z[1] / (2.0 * std::f64::consts::PI), zeta, z[0])
-        })
-        .collect()
 }
 
 /// `shimmy calibrate`.

@@ -224,6 +224,8 @@ pub fn optimise_device(
         });
     }
     let space = Space::new(vars)?;
+    // The gear is fixed, so is the band: resolve it once, not in every evaluation.
+    let experiment = &experiment.resolved(gear)?;
     let mut problem = DeviceProblem {
         gear,
         layout,

@@ -96,17 +96,19 @@ pub struct Metrics {
 }
 
 impl Experiment {
-    /// The band's half-width [rad] for gear parameters `p` (needs one default-device run for
-    /// [`BandReference::ComputedDefault`]).
-    pub fn band(&self, p: &GearParams) -> Result<f64, ExperimentError> {
+    /// The band's reference amplitude [rad] for gear parameters `p` (one default-device run
+    /// for [`BandReference::ComputedDefault`]).
+    fn band_reference(&self, p: &GearParams) -> Result<f64, ExperimentError> {
         let reference = match self.band_reference {
             BandReference::Paper => paper::PSI_PEAK_NOMINAL,
             BandReference::Value(v) => v,
             BandReference::ComputedDefault => {
-                let mut d = *p;
                 let row = paper::reported(paper::Case::Default);
-                d.k = row.k;
-                d.c = row.c;
+                let d = GearParams {
+                    k: row.k,
+                    c: row.c,
+                    ..*p
+                };
                 let fixed = Experiment {
                     band_reference: BandReference::Paper,
                     ..*self
@@ -117,7 +119,22 @@ impl Experiment {
         if !(reference.is_finite() && reference > 0.0) {
             return Err(ExperimentError::BadBandReference(reference));
         }
-        Ok(self.band_fraction * reference)
+        Ok(reference)
+    }
+
+    /// The band's half-width [rad] for gear parameters `p`.
+    pub fn band(&self, p: &GearParams) -> Result<f64, ExperimentError> {
+        Ok(self.band_fraction * self.band_reference(p)?)
+    }
+
+    /// This experiment with the band reference fixed to its value on gear `p`: callers that
+    /// evaluate many devices on one gear resolve it once, so that
+    /// [`BandReference::ComputedDefault`] costs one run, not one per evaluation.
+    pub fn resolved(&self, p: &GearParams) -> Result<Experiment, ExperimentError> {
+        Ok(Experiment {
+            band_reference: BandReference::Value(self.band_reference(p)?),
+            ..*self
+        })
     }
 
     /// The metrics of ψ alone: the optimisers' hot call (one response).

@@ -120,6 +120,20 @@ pub struct StabilityScan {
     pub status: String,
     /// Eigenvalues [re, im] at the nominal speed.
     pub eigenvalues: Vec<[f64; 2]>,
+    /// The modes at the nominal speed (one per real eigenvalue or conjugate pair), least
+    /// damped first.
+    pub modes: Vec<ModeSummary>,
+}
+
+/// One mode of the state matrix, from `solver::stability::modes`.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ModeSummary {
+    /// Damped frequency [Hz].
+    pub frequency_hz: f64,
+    /// Damping ratio ζ = −Re λ / |λ|.
+    pub damping_ratio: f64,
+    /// Re λ [1/s].
+    pub real_part: f64,
 }
 
 /// max Re λ of the default layout over speed × device damping c.
@@ -178,6 +192,8 @@ pub fn reproduce(
     experiment: &Experiment,
     progress: &mut dyn FnMut(&str),
 ) -> Result<StudyResults, StudyError> {
+    // Every case runs on this gear: resolve the band reference once.
+    let experiment = &experiment.resolved(gear)?;
     let band = experiment.band(gear)?;
     let default_device = paper_device(Case::Default);
     let default_gear = default_device.fitted_to(gear);
@@ -423,12 +439,7 @@ fn map_model<const N: usize, M: GearBuild + LinearModel<N>>(
     c: &[f64],
     speed: &[f64],
 ) -> Result<StabilityMapData, StudyError> {
-    let a_of = |c: f64, v: f64| -> SMatrix<f64, N, N> {
-        // Inputs were checked positive, so the model builds; a NaN matrix would be reported.
-        M::build(&GearParams { c, V: v, ..*gear })
-            .map(|m| m.state_matrix())
-            .unwrap_or_else(|_| SMatrix::from_element(f64::NAN))
-    };
+    let a_of = |c: f64, v: f64| state_matrix_of::<N, M>(&GearParams { c, V: v, ..*gear });
     let map = stability::stability_map(a_of, c, speed)
         .map_err(|e| StudyError::Stability(e.to_string()))?;
     Ok(StabilityMapData {
@@ -438,19 +449,24 @@ fn map_model<const N: usize, M: GearBuild + LinearModel<N>>(
     })
 }
 
+/// The state matrix of model type `M` at `p`. Callers validate the swept values first, so the
+/// model builds; if it did not, the NaN matrix returned is rejected by the solver as non-finite,
+/// never used.
+fn state_matrix_of<const N: usize, M: GearBuild + LinearModel<N>>(
+    p: &GearParams,
+) -> SMatrix<f64, N, N> {
+    M::build(p)
+        .map(|m| m.state_matrix())
+        .unwrap_or_else(|_| SMatrix::from_element(f64::NAN))
+}
+
 fn scan_model<const N: usize, M: GearBuild + LinearModel<N>>(
     m: &M,
     gear: &GearParams,
     range: (f64, f64),
 ) -> Result<StabilityScan, StudyError> {
     let err = |e: solver::SolverError| StudyError::Stability(e.to_string());
-    let a_at = |v: f64| -> SMatrix<f64, N, N> {
-        // Speeds in the validated range are positive, so the model builds; a NaN matrix
-        // would be reported by the solver as non-finite, never used.
-        M::build(&GearParams { V: v, ..*gear })
-            .map(|m| m.state_matrix())
-            .unwrap_or_else(|_| SMatrix::from_element(f64::NAN))
-    };
+    let a_at = |v: f64| state_matrix_of::<N, M>(&GearParams { V: v, ..*gear });
     let search =
         stability::critical_speed(a_at, range.0, range.1, &CriticalSpeedSettings::default())
             .map_err(err)?;
@@ -490,6 +506,15 @@ fn scan_model<const N: usize, M: GearBuild + LinearModel<N>>(
         .iter()
         .map(|z| [z.re, z.im])
         .collect();
+    let modes = stability::modes(&m.state_matrix())
+        .map_err(err)?
+        .iter()
+        .map(|md| ModeSummary {
+            frequency_hz: md.frequency_hz,
+            damping_ratio: md.damping_ratio,
+            real_part: md.eigenvalue.re,
+        })
+        .collect();
     Ok(StabilityScan {
         speed: search.scan.iter().map(|s| s.0).collect(),
         max_real_part: search.scan.iter().map(|s| s.1).collect(),
@@ -497,5 +522,6 @@ fn scan_model<const N: usize, M: GearBuild + LinearModel<N>>(
         critical_speed,
         status,
         eigenvalues,
+        modes,
     })
 }
