@@ -127,6 +127,49 @@ pub enum SolverError {
         dim: usize,
     },
 
+    /// An entry of the state matrix is too large for reliable matrix work (see [`crate::guard`]).
+    #[error(
+        "the state matrix has an entry of magnitude {value:e} (row {row}, column {col}, from 0), \
+         above the limit 1e100: a parameter of this row or column is out of range"
+    )]
+    StateMatrixEntryTooLarge {
+        /// Row of the entry.
+        row: usize,
+        /// Column of the entry.
+        col: usize,
+        /// Its value.
+        value: f64,
+    },
+
+    /// A nonzero entry of the state matrix is too small for reliable matrix work.
+    #[error(
+        "the state matrix has a nonzero entry of magnitude {value:e} (row {row}, column {col}, \
+         from 0), below the limit 1e-100: a parameter of this row or column is out of range"
+    )]
+    StateMatrixEntryTooSmall {
+        /// Row of the entry.
+        row: usize,
+        /// Column of the entry.
+        col: usize,
+        /// Its value.
+        value: f64,
+    },
+
+    /// The dynamics are too fast for exact propagation over the window.
+    #[error(
+        "the dynamics are too fast: the balanced state matrix has 1-norm {norm:e} 1/s, so exact \
+         propagation over {window} s would need {steps:e} steps (limit 1e8); a parameter is \
+         probably far out of range"
+    )]
+    DynamicsTooFast {
+        /// ‖B‖₁ of the balanced state matrix, 1/s (bounds the fastest rate of the system).
+        norm: f64,
+        /// The window, s.
+        window: f64,
+        /// Steps that would be needed.
+        steps: f64,
+    },
+
     /// Exact propagation was requested for a model that is only an [`crate::OdeModel`].
     #[error("exact propagation needs a linear model (state matrix); use DP5 or RK4")]
     ExactNeedsLinearModel,

@@ -9,6 +9,8 @@
 //! - [`metrics`]: peak, extrema, second peak and settling time by root-finding on the dense
 //!   solution, and the one-call [`evaluate_response`] the optimisers use;
 //! - [`stability`]: eigenvalues, frequencies, damping ratios, critical speed, stability maps;
+//! - [`scan`]: the adaptive stability scan that finds every crossing over a speed range;
+//! - [`guard`]: scale and finiteness checks before matrix work;
 //! - [`error`]: the typed errors.
 //!
 //! The state dimension `N` is a const generic throughout (`SVector<f64, N>`), so the stepping
@@ -40,12 +42,14 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod guard;
 pub mod integrate;
 pub mod linear;
 pub mod metrics;
 pub mod model;
 pub mod optimise;
 pub mod poly;
+pub mod scan;
 pub mod stability;
 
 pub use error::SolverError;
@@ -61,6 +65,9 @@ pub use metrics::{
 };
 pub use model::{LinearModel, OdeModel, StateNames};
 pub use poly::OutputSegment;
+pub use scan::{
+    Crossing, ScanSettings, ScanStatus, Spacing, StabilityInterval, StabilityScan, scan_stability,
+};
 pub use stability::{
     CriticalSpeed, CriticalSpeedSettings, CriticalSpeedStatus, Mode, StabilityMap, critical_speed,
     eigenvalues, max_real_part, min_damping_ratio, modes, stability_map,

@@ -171,6 +171,7 @@ impl<const N: usize> ExactPropagator<N> {
                 hi: window,
             });
         }
+        crate::guard::check_exact_steps(a, window, settings.max_step_norm)?;
         let mut b = *a;
         let d = nalgebra::linalg::balancing::balance_parlett_reinsch(&mut b);
         let norm = (0..N)

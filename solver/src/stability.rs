@@ -21,7 +21,7 @@
 
 use nalgebra::{Complex, DMatrix, SMatrix};
 
-use crate::error::{SolverError, check_finite, check_matrix_finite};
+use crate::error::{SolverError, check_finite};
 
 /// One eigenvalue of A with its frequencies and damping ratio.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,7 +57,7 @@ impl Mode {
 pub fn eigenvalues<const N: usize>(
     a: &SMatrix<f64, N, N>,
 ) -> Result<Vec<Complex<f64>>, SolverError> {
-    check_matrix_finite(a)?;
+    crate::guard::check_matrix_scale(a)?;
     if N == 0 {
         return Ok(Vec::new());
     }
@@ -269,13 +269,13 @@ where
     Ok(CriticalSpeed { status, scan })
 }
 
-enum BrentOutcome {
+pub(crate) enum BrentOutcome {
     Root(f64),
     MaxIterations(f64, f64),
 }
 
 /// Brent's method on [a, b] with f(a) f(b) ≤ 0 (after Brent 1973, `zero`).
-fn brent<G>(
+pub(crate) fn brent<G>(
     f: &G,
     a: f64,
     b: f64,
