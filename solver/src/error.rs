@@ -50,7 +50,10 @@ pub enum SolverError {
     },
 
     /// The state overflowed to infinity (or became NaN) during integration or propagation.
-    #[error("state component {index} is not finite at t = {t} s")]
+    #[error(
+        "the response grows without bound: state component {index} overflowed at t = {t} s \
+         (the model is unstable, or too stiff for the step of a fixed-step method)"
+    )]
     NonFiniteState {
         /// Time at which the state became non-finite, s.
         t: f64,

@@ -201,6 +201,12 @@ pub struct ResponseMetrics {
 }
 
 impl ResponseMetrics {
+    /// True if the metrics cover the whole window (the integration completed). Metrics of a
+    /// run that stopped early describe [0, `t_end`] only: never present them as complete.
+    pub fn is_complete(&self) -> bool {
+        self.status.is_complete()
+    }
+
     /// The settling time, if any (see [`Settling::time`]).
     pub fn settling_time(&self) -> Option<f64> {
         self.settling.time()

@@ -365,7 +365,9 @@ fn signed_distance(z: Complex<f64>, zeta: f64) -> f64 {
 }
 
 fn nearest(z: Complex<f64>, spec: &[Complex<f64>]) -> f64 {
-    spec.iter().map(|w| (z - w).norm()).fold(f64::INFINITY, f64::min)
+    spec.iter()
+        .map(|w| (z - w).norm())
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// The step-control test of the module docs for an interval without a sign change.
@@ -441,8 +443,10 @@ where
         Ok(Sample { p, g, spec })
     };
     let g_only = |p: f64| spectrum(p).map(|s| s.g);
-    let brent_settings = CriticalSpeedSettings::new(2, settings.tolerance, settings.brent_iterations)?;
-    let tol_abs = |p: f64| 2.0 * f64::EPSILON * p.abs() + 0.5 * settings.tolerance * p.abs().max(1.0);
+    let brent_settings =
+        CriticalSpeedSettings::new(2, settings.tolerance, settings.brent_iterations)?;
+    let tol_abs =
+        |p: f64| 2.0 * f64::EPSILON * p.abs() + 0.5 * settings.tolerance * p.abs().max(1.0);
     let midpoint = |a: f64, b: f64| {
         if log { (a * b).sqrt() } else { 0.5 * (a + b) }
     };
@@ -618,10 +622,7 @@ impl Collector {
                 .chain(std::iter::once((covered_to, None)));
             for (end, flip) in ends {
                 if end > start {
-                    let certified = !self
-                        .unresolved
-                        .iter()
-                        .any(|&(a, b)| b > start && a < end);
+                    let certified = !self.unresolved.iter().any(|&(a, b)| b > start && a < end);
                     intervals.push(StabilityInterval {
                         lo: start,
                         hi: end,

@@ -87,9 +87,10 @@ fn a_nan_right_hand_side_is_reported_with_its_time() {
 fn finite_time_blow_up_is_a_step_underflow_near_t_1() {
     // The controller shrinks the step as x = 1/(1 − t) steepens, until 0.1 h falls below the
     // resolution ε·t of the time itself; x stays finite (≈ 1/h ≪ 1e308) up to that point.
-    let r = integrate_dp5(&BlowUp, 0.0, &x1(1.0), 2.0, &Dp5Settings::default());
+    let r =
+        integrate_dp5(&BlowUp, 0.0, &x1(1.0), 2.0, &Dp5Settings::default()).map(|tr| tr.status());
     match r {
-        Err(SolverError::StepSizeUnderflow { t, step }) => {
+        Ok(IntegrationStatus::StepSizeUnderflow { t_reached: t, step }) => {
             assert!((t - 1.0).abs() < 1e-3, "t = {t}");
             assert!(
                 step > 0.0 && step < 10.0 * f64::EPSILON * t,

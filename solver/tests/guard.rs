@@ -86,7 +86,10 @@ fn the_error_names_the_entry_and_its_magnitude() {
         }
     );
     let text = e.to_string();
-    assert!(text.contains("1e160") && text.contains("row 1, column 2"), "{text}");
+    assert!(
+        text.contains("1e160") && text.contains("row 1, column 2"),
+        "{text}"
+    );
     a[(1, 2)] = 1e-300;
     assert!(matches!(
         eigenvalues(&a),
@@ -120,7 +123,10 @@ fn fast_but_in_scale_dynamics_say_the_dynamics_are_too_fast_not_window() {
                 steps,
             }
             .to_string();
-            assert!(text.contains("too fast") && !text.contains("`window`"), "{text}");
+            assert!(
+                text.contains("too fast") && !text.contains("`window`"),
+                "{text}"
+            );
         }
         other => panic!("expected DynamicsTooFast, got {other:?}"),
     }
@@ -162,7 +168,13 @@ fn scans_over_extreme_ranges_and_parameters_end_with_an_error_or_a_status() {
     // scan must say so (a status) rather than hang.
     let r = bounded("scan 1:1e308", || {
         scan_stability(
-            |v| Gear { v, ..Gear::default() }.state_matrix(),
+            |v| {
+                Gear {
+                    v,
+                    ..Gear::default()
+                }
+                .state_matrix()
+            },
             1.0,
             1e308,
             &ScanSettings::default(),

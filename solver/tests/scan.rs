@@ -144,7 +144,12 @@ fn unstable_everywhere_is_a_result_not_an_error() {
 #[test]
 fn bad_ranges_and_settings_are_errors() {
     let s = ScanSettings::default();
-    for (lo, hi) in [(10.0, 1.0), (5.0, 5.0), (f64::NAN, 1.0), (1.0, f64::INFINITY)] {
+    for (lo, hi) in [
+        (10.0, 1.0),
+        (5.0, 5.0),
+        (f64::NAN, 1.0),
+        (1.0, f64::INFINITY),
+    ] {
         assert!(
             matches!(
                 scan_stability(narrow_band, lo, hi, &s),
@@ -234,7 +239,13 @@ fn brute_force_sign_changes(f: impl Fn(f64) -> SMatrix<f64, 8, 8>, n: usize) -> 
 
 #[test]
 fn the_fokker_copy_matches_brute_force_dense_sampling() {
-    let f = |v: f64| Gear { v, ..Gear::default() }.state_matrix();
+    let f = |v: f64| {
+        Gear {
+            v,
+            ..Gear::default()
+        }
+        .state_matrix()
+    };
     let scan = scan_stability(f, 1.0, 1e4, &ScanSettings::default()).unwrap();
     assert!(scan.is_complete(), "{:?}", scan.status);
     // 100 000 log-spaced speeds: a spacing of 9.2e-5 relative; the independent check.

@@ -283,6 +283,19 @@ struct Attempt<const N: usize> {
     k7: SVector<f64, N>,
 }
 
+/// Whether a non-finite value met inside a step is an overflow of a too-large step (retry
+/// with a smaller one) rather than a fault of the model: the stage state had already left the
+/// range of any bounded response, or was itself non-finite.
+fn is_overflow(e: &SolverError, stage_state_amax: f64) -> bool {
+    match e {
+        SolverError::NonFiniteState { .. } => true,
+        SolverError::NonFiniteDerivative { .. } => {
+            !stage_state_amax.is_finite() || stage_state_amax > super::DIVERGENCE_BOUND
+        }
+        _ => false,
+    }
+}
+
 /// One DP5 step from (t, y) with k1 = f(t, y); returns the stages and the 5th-order solution.
 #[inline]
 fn attempt<const N: usize, M: OdeModel<N> + ?Sized>(
@@ -293,6 +306,43 @@ fn attempt<const N: usize, M: OdeModel<N> + ?Sized>(
     h: f64,
     stats: &mut IntegrationStats,
 ) -> Result<Attempt<N>, SolverError> {
+    let mut amax = 0.0f64;
+    attempt_stages(model, t, y, k1, h, stats, &mut amax).map_err(|e| {
+        if is_overflow(&e, amax) {
+            // Marked so that the adaptive loop retries with a smaller step.
+            SolverError::NonFiniteState {
+                t: t + h,
+                index: match e {
+                    SolverError::NonFiniteState { index, .. }
+                    | SolverError::NonFiniteDerivative { index, .. } => index,
+                    _ => 0,
+                },
+            }
+        } else {
+            e
+        }
+    })
+}
+
+/// ‖ys‖∞, or ∞ if a component is not finite.
+fn stage_scale<const N: usize>(ys: &SVector<f64, N>) -> f64 {
+    if first_non_finite(ys).is_some() {
+        f64::INFINITY
+    } else {
+        ys.amax()
+    }
+}
+
+#[inline]
+fn attempt_stages<const N: usize, M: OdeModel<N> + ?Sized>(
+    model: &M,
+    t: f64,
+    y: &SVector<f64, N>,
+    k1: &SVector<f64, N>,
+    h: f64,
+    stats: &mut IntegrationStats,
+    amax: &mut f64,
+) -> Result<Attempt<N>, SolverError> {
     let mut k2 = SVector::<f64, N>::zeros();
     let mut k3 = SVector::<f64, N>::zeros();
     let mut k4 = SVector::<f64, N>::zeros();
@@ -300,14 +350,19 @@ fn attempt<const N: usize, M: OdeModel<N> + ?Sized>(
     let mut k6 = SVector::<f64, N>::zeros();
     let mut k7 = SVector::<f64, N>::zeros();
     let ys = y + k1 * (h * A21);
+    *amax = stage_scale(&ys);
     eval_rhs(model, t + C2 * h, &ys, &mut k2, stats)?;
     let ys = y + (k1 * A31 + k2 * A32) * h;
+    *amax = amax.max(stage_scale(&ys));
     eval_rhs(model, t + C3 * h, &ys, &mut k3, stats)?;
     let ys = y + (k1 * A41 + k2 * A42 + k3 * A43) * h;
+    *amax = amax.max(stage_scale(&ys));
     eval_rhs(model, t + C4 * h, &ys, &mut k4, stats)?;
     let ys = y + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h;
+    *amax = amax.max(stage_scale(&ys));
     eval_rhs(model, t + C5 * h, &ys, &mut k5, stats)?;
     let ys = y + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h;
+    *amax = amax.max(stage_scale(&ys));
     eval_rhs(model, t + h, &ys, &mut k6, stats)?;
     let y1 = y + (k1 * A71 + k3 * A73 + k4 * A74 + k5 * A75 + k6 * A76) * h;
     if let Some(index) = first_non_finite(&y1) {
@@ -414,8 +469,13 @@ pub(crate) fn check_problem<const N: usize>(
 /// Integrates x′ = f(t, x) from (t0, x0) to t_end with adaptive DP5, handing every accepted step
 /// to `on_step` as a dense [`Segment`], in time order. Allocates nothing.
 ///
-/// Returns how the integration ended (it stops early with
-/// [`IntegrationStatus::MaxStepsReached`] when the step budget runs out) and its cost.
+/// Returns how the integration ended and its cost. It stops early, with a status rather than
+/// an error, when the step budget runs out ([`IntegrationStatus::MaxStepsReached`]), the step
+/// underflows ([`IntegrationStatus::StepSizeUnderflow`]) or the response grows without bound
+/// ([`IntegrationStatus::Diverged`]); an overflow inside a step (a stage or the new state not
+/// finite, or a non-finite derivative at a stage state beyond the divergence bound) only
+/// rejects that step. A non-finite derivative at a moderate state is a fault of the model and
+/// stays the error [`SolverError::NonFiniteDerivative`].
 pub fn run_dp5<const N: usize, M, F>(
     model: &M,
     t0: f64,
@@ -455,9 +515,24 @@ where
             h = t_end - t;
         }
         if 0.1 * h <= t.abs() * f64::EPSILON || h < f64::MIN_POSITIVE {
-            return Err(SolverError::StepSizeUnderflow { t, step: h });
+            let status = IntegrationStatus::StepSizeUnderflow {
+                t_reached: t,
+                step: h,
+            };
+            return Ok((status, stats));
         }
-        let s = attempt(model, t, &y, &k1, h, &mut stats)?;
+        let s = match attempt(model, t, &y, &k1, h, &mut stats) {
+            Ok(s) => s,
+            // An overflow inside the step: the step was far too large; retry with the
+            // smallest allowed ratio (bounded by the step budget and the underflow check).
+            Err(SolverError::NonFiniteState { .. }) => {
+                stats.rejected_steps += 1;
+                last_rejected = true;
+                h *= settings.fac_min;
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
         let err = error_norm(h, &y, &k1, &s, settings.rtol, settings.atol);
         let fac11 = err.powf(expo);
         if err <= 1.0 {
@@ -471,6 +546,9 @@ where
             t = if last { t_end } else { t + h };
             y = s.y1;
             k1 = s.k7;
+            if let Some(status) = super::divergence(t, &y, x0) {
+                return Ok((status, stats));
+            }
             if last {
                 return Ok((IntegrationStatus::Completed, stats));
             }

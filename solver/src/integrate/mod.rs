@@ -72,7 +72,9 @@ impl<const N: usize> Segment<N> {
     }
 }
 
-/// How an integration ended.
+/// How an integration ended. Every variant but `Completed` means the run stopped early: the
+/// trajectory (and any metrics computed from it) covers [t₀, `t_reached`] only and must not be
+/// presented as a complete result.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum IntegrationStatus {
     /// The end time was reached.
@@ -82,6 +84,86 @@ pub enum IntegrationStatus {
         /// The time reached, s.
         t_reached: f64,
     },
+    /// The step needed fell below the resolution of the time itself (a finite-time blow-up
+    /// or an extremely stiff model); the trajectory ends at `t_reached`.
+    StepSizeUnderflow {
+        /// The time reached, s.
+        t_reached: f64,
+        /// The step that was too small, s.
+        step: f64,
+    },
+    /// The response grows without bound: a state component passed [`DIVERGENCE_BOUND`] times
+    /// the initial scale (the model is unstable); the trajectory ends at `t_reached`.
+    Diverged {
+        /// The time reached, s.
+        t_reached: f64,
+        /// The component that grew.
+        index: usize,
+        /// Its value there.
+        value: f64,
+    },
+}
+
+/// Growth factor at which a response counts as diverged: ‖x‖∞ > 10¹⁰⁰ · max(‖x₀‖∞, 1).
+/// No bounded response of a physical model comes near it, and it stays far enough below the
+/// f64 overflow (10³⁰⁸) that one more step cannot overflow before it is detected.
+pub const DIVERGENCE_BOUND: f64 = 1e100;
+
+impl IntegrationStatus {
+    /// True if the end time was reached.
+    pub fn is_complete(&self) -> bool {
+        matches!(self, Self::Completed)
+    }
+
+    /// The time reached if the run stopped early.
+    pub fn stopped_at(&self) -> Option<f64> {
+        match *self {
+            Self::Completed => None,
+            Self::MaxStepsReached { t_reached }
+            | Self::StepSizeUnderflow { t_reached, .. }
+            | Self::Diverged { t_reached, .. } => Some(t_reached),
+        }
+    }
+}
+
+impl std::fmt::Display for IntegrationStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Self::Completed => write!(f, "completed"),
+            Self::MaxStepsReached { t_reached } => write!(
+                f,
+                "stopped early at t = {t_reached} s: the step budget ran out (partial result)"
+            ),
+            Self::StepSizeUnderflow { t_reached, step } => write!(
+                f,
+                "stopped early at t = {t_reached} s: the step size underflowed ({step:e} s); \
+                 the model is too stiff or blows up (partial result)"
+            ),
+            Self::Diverged {
+                t_reached, value, ..
+            } => write!(
+                f,
+                "stopped early at t = {t_reached} s: the response grows without bound \
+                 (a state reached {value:e}); the model is unstable (partial result)"
+            ),
+        }
+    }
+}
+
+/// The divergence status if `y` has grown past [`DIVERGENCE_BOUND`] · max(‖x₀‖∞, 1).
+pub(crate) fn divergence<const N: usize>(
+    t: f64,
+    y: &SVector<f64, N>,
+    x0: &SVector<f64, N>,
+) -> Option<IntegrationStatus> {
+    let limit = DIVERGENCE_BOUND * x0.amax().max(1.0);
+    y.iter()
+        .position(|v| v.abs() > limit)
+        .map(|index| IntegrationStatus::Diverged {
+            t_reached: t,
+            index,
+            value: y[index],
+        })
 }
 
 /// Work counters of an integration.

@@ -131,6 +131,9 @@ where
         on_step(&seg);
         y = y1;
         k1 = f1;
+        if let Some(status) = super::divergence(t_next, &y, x0) {
+            return Ok((status, stats));
+        }
     }
     Ok((IntegrationStatus::Completed, stats))
 }
