@@ -317,7 +317,8 @@ pub struct StabilityScan {
     pub status: ScanStatus,
     /// Spectra computed (samples and Brent).
     pub evaluations: usize,
-    /// Every accepted sample (p, g(p)) in increasing p, g in 1/s.
+    /// (p, g(p)) at lo and at the right end of every accepted sub-interval, in increasing p
+    /// (g in 1/s); Brent's evaluations are not included.
     pub samples: Vec<(f64, f64)>,
 }
 
