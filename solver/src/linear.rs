@@ -30,8 +30,7 @@ use nalgebra::{DMatrix, SMatrix, SVector};
 
 use crate::error::{SolverError, check_finite, check_initial_state, check_matrix_finite};
 use crate::integrate::{DenseOutput, check_time};
-use crate::metrics::StepEnd;
-use crate::poly::{MAX_COEFFS, OutputSegment};
+use crate::poly::{MAX_COEFFS, OutputSegment, StepEnd};
 
 /// Settings of exact propagation; build them with [`ExactSettings::builder`].
 ///

@@ -47,7 +47,7 @@ use crate::integrate::{
     DenseOutput, Dp5Settings, IntegrationStatus, Rk4Settings, dopri5::run_dp5, rk4::run_rk4,
 };
 use crate::linear::{ExactPropagator, ExactSettings};
-use crate::poly::{OutputSegment, monotone_root, sign};
+use crate::poly::{OutputSegment, StepEnd, monotone_root, sign};
 
 /// The paper's window, s.
 pub const PAPER_WINDOW: f64 = 0.5;
@@ -214,14 +214,6 @@ pub struct ResponseAnalysis {
     pub metrics: ResponseMetrics,
     /// Every extremum in time order.
     pub extrema: Vec<Extremum>,
-}
-
-/// y, dy/dθ and d²y/dθ² at one end of a step.
-#[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct StepEnd {
-    pub(crate) y: f64,
-    pub(crate) dy: f64,
-    pub(crate) ddy: f64,
 }
 
 /// Streaming computation of the metrics from the output polynomials of consecutive steps.

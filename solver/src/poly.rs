@@ -10,6 +10,15 @@
 /// The largest number of coefficients an [`OutputSegment`] holds (degree + 1).
 pub const MAX_COEFFS: usize = 40;
 
+/// y, dy/dθ and d²y/dθ² at one end of a step: what a propagator hands the metrics per grid
+/// point (defined here, below both, so that data flows one way: propagator → metrics).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct StepEnd {
+    pub(crate) y: f64,
+    pub(crate) dy: f64,
+    pub(crate) ddy: f64,
+}
+
 /// A scalar output y = c·x on one step, as y(t₀ + θh) = Σⱼ `coeffs[j]` θʲ for θ ∈ [0, 1].
 #[derive(Debug, Clone, Copy)]
 pub struct OutputSegment {
