@@ -8,6 +8,8 @@
 //! - [`linear`]: exact propagation x(t) = e^{At} x₀ of linear models;
 //! - [`metrics`]: peak, extrema, second peak and settling time by root-finding on the dense
 //!   solution, and the one-call [`evaluate_response`] the optimisers use;
+//! - [`modal`]: the same metrics from the modal sum y(t) = Σ rₖ e^{λₖt} (one eigen-decomposition),
+//!   with a documented fallback to [`linear`] for ill-conditioned eigenvectors;
 //! - [`stability`]: eigenvalues, frequencies, damping ratios, critical speed, stability maps;
 //! - [`error`]: the typed errors.
 //!
@@ -43,6 +45,7 @@ pub mod error;
 pub mod integrate;
 pub mod linear;
 pub mod metrics;
+pub mod modal;
 pub mod model;
 pub mod optimise;
 pub mod poly;
@@ -58,6 +61,10 @@ pub use metrics::{
     Extremum, ExtremumKind, Method, ResponseAnalysis, ResponseMetrics, ResponseSpec, Settling,
     analyse, evaluate_output_exact, evaluate_response, evaluate_response_exact,
     evaluate_response_ode, sample_output,
+};
+pub use modal::{
+    FallbackReason, ModalDecomposition, ModalPath, ModalSettings, analyse_response_modal,
+    evaluate_response_modal,
 };
 pub use model::{LinearModel, OdeModel, StateNames};
 pub use poly::OutputSegment;

@@ -131,7 +131,7 @@ pub struct ExactPropagator<const N: usize> {
 }
 
 /// The smallest Taylor degree m whose tail bound θ^{m+1}/(m+1)! · e^θ is below ε/4.
-fn taylor_degree(theta: f64) -> usize {
+pub(crate) fn taylor_degree(theta: f64) -> usize {
     let target = 0.25 * f64::EPSILON * (-theta).exp();
     let mut term = 1.0; // θ^j / j!
     for j in 1..MAX_COEFFS {

@@ -147,3 +147,24 @@ impl Gear {
         a
     }
 }
+
+impl Gear {
+    /// The 9-state matrix of the spring ∥ damper ∥ inerter device (S2) with inertance `b`:
+    /// states [ψ, η, φ, ψ′, η′, φ′, α, ε, ε′], and (10) with F_d = b ε″ + c ε′ + k ε:
+    /// b ε″ = k_ψ (ψ − ε) − k ε − c ε′. Rows 0–6 are those of the 8-state matrix (ε enters the
+    /// gear equations only through k_ψ (ψ − ε)).
+    pub fn state_matrix_s2(&self, b: f64) -> SMatrix<f64, 9, 9> {
+        let a8 = self.state_matrix();
+        let mut a = SMatrix::<f64, 9, 9>::zeros();
+        for i in 0..7 {
+            for j in 0..8 {
+                a[(i, j)] = a8[(i, j)];
+            }
+        }
+        a[(7, 8)] = 1.0;
+        a[(8, PSI)] = self.k_psi / b;
+        a[(8, 7)] = -(self.k_psi + self.k) / b;
+        a[(8, 8)] = -self.c / b;
+        a
+    }
+}

@@ -1,0 +1,531 @@
+//! Modal evaluation of the response metrics: y(t) = c·e^{At}x₀ as a sum of complex exponentials.
+//!
+//! ## The maths
+//! If A is diagonalisable, A = V Λ V⁻¹, then x(t) = V e^{Λt} V⁻¹ x₀ and the output is
+//! y(t) = Σₖ rₖ e^{λₖ t}, rₖ = (c·vₖ)(V⁻¹x₀)ₖ: one N × N eigen-decomposition replaces the
+//! balancing, the Padé exponential and the N × N product per step of [`crate::linear`].
+//! Conjugate pairs contribute 2 Re(rₖ e^{λₖ t}), so only one member of each pair is summed.
+//!
+//! The metrics are the same [`crate::metrics`] event logic on the same kind of grid: h = T/n
+//! with n = ⌈T ρ / θ_max⌉, ρ = maxₖ |λₖ| (the exact spectral radius, where the propagator must use
+//! the upper bound ‖B‖₁), so no mode turns by more than θ_max radians within a step. On step k,
+//! with wₖ = rₖ e^{λₖ t_k} and μₖ = λₖ h, y(t_k + θh) = Re Σₖ wₖ e^{μₖθ} = Σⱼ (Re Σₖ wₖ μₖʲ/j!) θʲ,
+//! truncated at the degree whose tail is below round-off (the propagator's rule, since |μₖ| ≤ θ_max).
+//! wₖ advances by one complex multiplication per mode and step.
+//!
+//! ## Decomposition
+//! A is balanced by a bounded Parlett–Reinsch loop of powers of two (private, at most
+//! [`BALANCE_SWEEPS`] sweeps, so no input can make it loop for ever); eigenvalues come from the
+//! real Schur form with an iteration limit; each eigenvector from two steps of inverse iteration
+//! (one complex LU of B − λI, λ nudged off the exact eigenvalue by a relative 10⁻¹²·‖B‖).
+//!
+//! ## Fallback
+//! The modal sum loses about κ(V)·ε of the modal amplitudes to round-off, κ(V) the condition
+//! number of the (column-normalised) eigenvector matrix; a defective or nearly defective A has
+//! κ(V) = ∞ or huge. When κ₁(V) exceeds [`ModalSettings::max_condition`] (default 10⁵, so the
+//! round-off stays below ~10⁻¹¹ of the amplitudes), when the eigenvector residual
+//! ‖BV − VΛ‖ is not small, or when the Schur iteration does not converge, the evaluation falls
+//! back to the exact propagator of [`crate::linear`] and says so ([`ModalPath::Fallback`]).
+
+use nalgebra::{Complex, DMatrix, SMatrix, SVector};
+
+use crate::error::{SolverError, check_matrix_finite};
+use crate::integrate::IntegrationStatus;
+use crate::linear::{ExactSettings, taylor_degree};
+use crate::linear::propagate_exact;
+use crate::metrics::{
+    MetricsAccumulator, ResponseAnalysis, ResponseMetrics, ResponseSpec, analyse,
+    evaluate_response_exact,
+};
+use crate::poly::{MAX_COEFFS, OutputSegment, StepEnd};
+
+type C64 = Complex<f64>;
+
+/// Largest number of balancing sweeps.
+pub const BALANCE_SWEEPS: usize = 64;
+
+/// Largest |Aᵢⱼ| the modal path accepts: beyond it, squaring an entry in the eigen routines
+/// overflows, and no window of practical length could be resolved anyway.
+pub const MAX_ENTRY: f64 = 1e150;
+
+/// Settings of the modal evaluator.
+///
+/// Defaults: `max_condition` κ₁(V) ≤ 10⁵, `max_step_norm` θ_max = 1 (|λ|h per step, as the
+/// propagator's default), and the propagator's default settings for the fallback.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModalSettings {
+    /// Largest accepted condition number κ₁(V) of the column-normalised eigenvector matrix.
+    pub max_condition: f64,
+    /// θ_max: the largest |λ| h of a step, in (0, 4].
+    pub max_step_norm: f64,
+    /// Settings of the exact propagator used on fallback.
+    pub fallback: ExactSettings,
+}
+
+impl Default for ModalSettings {
+    fn default() -> Self {
+        Self {
+            max_condition: 1e5,
+            max_step_norm: 1.0,
+            fallback: ExactSettings::default(),
+        }
+    }
+}
+
+impl ModalSettings {
+    /// Checks the fields.
+    pub fn validate(&self) -> Result<(), SolverError> {
+        if !(self.max_condition >= 1.0 && self.max_condition.is_finite()) {
+            return Err(SolverError::InvalidSetting {
+                name: "max_condition",
+                value: self.max_condition,
+                reason: "must be finite and at least 1",
+            });
+        }
+        if !(self.max_step_norm > 0.0 && self.max_step_norm <= crate::linear::MAX_STEP_NORM) {
+            return Err(SolverError::InvalidSetting {
+                name: "max_step_norm",
+                value: self.max_step_norm,
+                reason: "must be in (0, 4]",
+            });
+        }
+        self.fallback.validate()
+    }
+}
+
+/// Why the modal path was not taken.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FallbackReason {
+    /// κ₁(V) above the limit (defective or nearly defective A).
+    IllConditioned {
+        /// The estimated κ₁(V) (infinite if V is singular).
+        condition: f64,
+    },
+    /// The eigenvector residual ‖BV − VΛ‖ / ‖B‖ was not small.
+    InaccurateEigenvectors {
+        /// The relative residual.
+        residual: f64,
+    },
+    /// The Schur iteration hit its limit.
+    SchurNoConvergence,
+}
+
+/// Which path computed the metrics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ModalPath {
+    /// The modal sum, with the κ₁(V) it had.
+    Modal {
+        /// κ₁(V) of the column-normalised eigenvector matrix.
+        condition: f64,
+    },
+    /// The exact propagator, for the reason given.
+    Fallback(FallbackReason),
+}
+
+/// An eigen-decomposition B = V Λ V⁻¹ of the balanced matrix B = D⁻¹AD.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModalDecomposition<const N: usize> {
+    lambda: SVector<C64, N>,
+    v: SMatrix<C64, N, N>,
+    v_inv: SMatrix<C64, N, N>,
+    d: SVector<f64, N>,
+    condition: f64,
+}
+
+/// Balances `b` in place by powers of two (Parlett–Reinsch), at most [`BALANCE_SWEEPS`] sweeps;
+/// returns the diagonal D with B = D⁻¹AD.
+fn balance<const N: usize>(b: &mut SMatrix<f64, N, N>) -> SVector<f64, N> {
+    let mut d = SVector::<f64, N>::repeat(1.0);
+    for _ in 0..BALANCE_SWEEPS {
+        let mut converged = true;
+        for i in 0..N {
+            let c: f64 = (0..N).filter(|&j| j != i).map(|j| b[(j, i)].abs()).sum();
+            let r: f64 = (0..N).filter(|&j| j != i).map(|j| b[(i, j)].abs()).sum();
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            // Bounded: f stays within 2^±60.
+            let (mut f, mut cc) = (1.0, c);
+            while cc < r / 2.0 && f < 1.2e18 {
+                f *= 2.0;
+                cc *= 4.0;
+            }
+            while cc >= 2.0 * r && f > 8.7e-19 {
+                f /= 2.0;
+                cc /= 4.0;
+            }
+            if c * f + r / f < 0.95 * (c + r) {
+                converged = false;
+                d[i] *= f;
+                for j in 0..N {
+                    b[(j, i)] *= f;
+                    b[(i, j)] /= f;
+                }
+            }
+        }
+        if converged {
+            break;
+        }
+    }
+    d
+}
+
+/// Solves (B − σI) x = rhs for complex σ; None if the LU is singular.
+fn shifted_solve<const N: usize>(
+    b: &SMatrix<C64, N, N>,
+    sigma: C64,
+    rhs: &SVector<C64, N>,
+) -> Option<SVector<C64, N>> {
+    let mut m = *b;
+    for i in 0..N {
+        m[(i, i)] -= sigma;
+    }
+    let mut x = *rhs;
+    solve_in_place(&mut m, &mut x).then_some(x)
+}
+
+/// Gaussian elimination with partial pivoting on M X = R, in place (X overwrites R); false if a
+/// pivot is zero or not finite. Written out because nalgebra's LU needs type-level dimension
+/// bounds that a const-generic N does not carry.
+fn solve_in_place<const N: usize, const M: usize>(
+    m: &mut SMatrix<C64, N, N>,
+    r: &mut SMatrix<C64, N, M>,
+) -> bool {
+    for col in 0..N {
+        let p = (col..N)
+            .max_by(|&i, &j| m[(i, col)].norm().total_cmp(&m[(j, col)].norm()))
+            .unwrap_or(col);
+        let piv = m[(p, col)];
+        if !(piv.norm() > 0.0 && piv.norm().is_finite()) {
+            return false;
+        }
+        m.swap_rows(col, p);
+        r.swap_rows(col, p);
+        for i in col + 1..N {
+            let f = m[(i, col)] / piv;
+            if f == C64::new(0.0, 0.0) {
+                continue;
+            }
+            for j in col..N {
+                let v = m[(col, j)];
+                m[(i, j)] -= f * v;
+            }
+            for j in 0..M {
+                let v = r[(col, j)];
+                r[(i, j)] -= f * v;
+            }
+        }
+    }
+    for col in (0..N).rev() {
+        for j in 0..M {
+            let mut acc = r[(col, j)];
+            for k in col + 1..N {
+                acc -= m[(col, k)] * r[(k, j)];
+            }
+            r[(col, j)] = acc / m[(col, col)];
+        }
+    }
+    r.iter().all(|z| z.re.is_finite() && z.im.is_finite())
+}
+
+fn norm1_cols<const N: usize>(m: &SMatrix<C64, N, N>) -> f64 {
+    (0..N)
+        .map(|j| m.column(j).iter().map(|z| z.norm()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+impl<const N: usize> ModalDecomposition<N> {
+    /// Decomposes A; `Ok(Err(reason))` when the modal path should not be used.
+    ///
+    /// Errors: a non-finite entry, an entry beyond [`MAX_ENTRY`] in magnitude (named by its
+    /// position), or N = 0.
+    pub fn new(
+        a: &SMatrix<f64, N, N>,
+        max_condition: f64,
+    ) -> Result<Result<Self, FallbackReason>, SolverError> {
+        if N == 0 {
+            return Err(SolverError::InvalidSetting {
+                name: "state dimension N",
+                value: 0.0,
+                reason: "a system needs at least one state",
+            });
+        }
+        check_matrix_finite(a)?;
+        if let Some(i) = a.iter().position(|v| v.abs() > MAX_ENTRY) {
+            return Err(SolverError::InvalidSetting {
+                name: "state matrix entry",
+                value: a[i],
+                reason: "magnitude beyond 1e150: outside the range eigen routines can balance",
+            });
+        }
+        let mut b = *a;
+        let d = balance(&mut b);
+        let schur = match nalgebra::linalg::Schur::try_new(
+            DMatrix::from_column_slice(N, N, b.as_slice()),
+            f64::EPSILON,
+            100 * N,
+        ) {
+            Some(s) => s,
+            None => return Ok(Err(FallbackReason::SchurNoConvergence)),
+        };
+        let ev = schur.complex_eigenvalues();
+        let bc: SMatrix<C64, N, N> = b.map(|x| C64::new(x, 0.0));
+        let norm_b = norm1_cols(&bc).max(f64::MIN_POSITIVE);
+        let mut lambda = SVector::<C64, N>::zeros();
+        let mut v = SMatrix::<C64, N, N>::zeros();
+        // A fixed, generic start vector (no component zero, no special direction).
+        let start =
+            SVector::<C64, N>::from_fn(|i, _| C64::new(1.0 + 0.37 * i as f64, 0.11 * i as f64));
+        for k in 0..N {
+            let l = ev[k];
+            lambda[k] = l;
+            // The lower member of a conjugate pair takes the conjugate of its partner's vector.
+            if l.im < 0.0 && k > 0 && ev[k - 1] == l.conj() {
+                let col = v.column(k - 1).map(|z| z.conj());
+                v.set_column(k, &col);
+                continue;
+            }
+            let sigma = l + C64::new(1e-12 * norm_b, 1e-12 * norm_b);
+            let mut x = start;
+            for _ in 0..2 {
+                x = match shifted_solve(&bc, sigma, &x) {
+                    Some(y) => y,
+                    None => return Ok(Err(FallbackReason::IllConditioned { condition: f64::INFINITY })),
+                };
+                let n = x.norm();
+                if !(n.is_finite() && n > 0.0) {
+                    return Ok(Err(FallbackReason::IllConditioned { condition: f64::INFINITY }));
+                }
+                x /= C64::new(n, 0.0);
+            }
+            v.set_column(k, &x);
+        }
+        // Residual of the eigen-pairs, relative to ‖B‖.
+        let residual = norm1_cols(&(bc * v - v * SMatrix::from_diagonal(&lambda))) / norm_b;
+        if !(residual <= 1e-10) {
+            return Ok(Err(FallbackReason::InaccurateEigenvectors { residual }));
+        }
+        let mut v_inv = SMatrix::<C64, N, N>::identity();
+        let mut v_work = v;
+        if !solve_in_place(&mut v_work, &mut v_inv) {
+            return Ok(Err(FallbackReason::IllConditioned {
+                condition: f64::INFINITY,
+            }));
+        }
+        let condition = norm1_cols(&v) * norm1_cols(&v_inv);
+        if !(condition <= max_condition) {
+            return Ok(Err(FallbackReason::IllConditioned { condition }));
+        }
+        Ok(Ok(Self {
+            lambda,
+            v,
+            v_inv,
+            d,
+            condition,
+        }))
+    }
+
+    /// The eigenvalues λₖ of A.
+    pub fn eigenvalues(&self) -> &SVector<C64, N> {
+        &self.lambda
+    }
+
+    /// κ₁(V) of the column-normalised eigenvector matrix of the balanced A.
+    pub fn condition(&self) -> f64 {
+        self.condition
+    }
+
+    /// The spectral radius ρ = maxₖ |λₖ|.
+    pub fn spectral_radius(&self) -> f64 {
+        self.lambda.iter().map(|l| l.norm()).fold(0.0, f64::max)
+    }
+
+    /// The output's modal terms: (rₖ, λₖ, weight), one per real eigenvalue (weight 1) and one
+    /// per conjugate pair (the member with λ.im > 0, weight 2), with y(t) = Σ weight·Re(rₖe^{λₖt}).
+    pub fn output_terms(
+        &self,
+        x0: &SVector<f64, N>,
+        output: &SVector<f64, N>,
+    ) -> Vec<(C64, C64, f64)> {
+        let z0 = x0.component_div(&self.d).map(|x| C64::new(x, 0.0));
+        let beta = self.v_inv * z0;
+        let cz = output.component_mul(&self.d).map(|x| C64::new(x, 0.0));
+        (0..N)
+            .filter(|&k| self.lambda[k].im >= 0.0)
+            .map(|k| {
+                let r = self.v.column(k).dot(&cz) * beta[k];
+                let weight = if self.lambda[k].im > 0.0 { 2.0 } else { 1.0 };
+                (r, self.lambda[k], weight)
+            })
+            .collect()
+    }
+}
+
+/// Streams the metrics of y(t) = Σ weight·Re(rₖ e^{λₖt}) over [0, window] (see the module docs).
+fn modal_metrics<const N: usize>(
+    terms: &[(C64, C64, f64)],
+    window: f64,
+    band: f64,
+    max_step_norm: f64,
+    record: bool,
+    initial: [f64; 3],
+) -> Result<ResponseAnalysis, SolverError> {
+    let rho = terms.iter().map(|t| t.1.norm()).fold(0.0, f64::max);
+    let n = (window * rho / max_step_norm).ceil().max(1.0);
+    if n > 1e8 {
+        return Err(SolverError::InvalidSetting {
+            name: "window",
+            value: window,
+            reason: "needs more than 10^8 modal steps; the spectral radius of A is too large",
+        });
+    }
+    let n_steps = n as usize;
+    let h = window / n;
+    let len = taylor_degree(rho * h) + 1;
+    let m = terms.len().min(N);
+    let mut w = [C64::new(0.0, 0.0); N];
+    let mut mu = [C64::new(0.0, 0.0); N];
+    let mut e = [C64::new(0.0, 0.0); N];
+    for (k, &(r, l, weight)) in terms.iter().take(m).enumerate() {
+        w[k] = r * weight;
+        mu[k] = l * h;
+        e[k] = mu[k].exp();
+    }
+    let ends = |w: &[C64]| {
+        let (mut y, mut dy, mut ddy) = (0.0, 0.0, 0.0);
+        for (wk, mk) in w.iter().zip(&mu[..m]) {
+            let a = wk * mk;
+            y += wk.re;
+            dy += a.re;
+            ddy += (a * mk).re;
+        }
+        StepEnd { y, dy, ddy }
+    };
+    let mut acc = MetricsAccumulator::new(band, record);
+    // At t = 0 the exact y, y′, y″ = c·x₀, c·Ax₀, c·A²x₀ replace the modal sums: where they
+    // are exactly 0 (ψ′(0) = 0 from a state with ψ′ = 0) the sums give ±10⁻¹⁹ of random sign,
+    // which would make the metrics count a spurious extremum at t = 0.
+    let [y0, dy0, ddy0] = initial;
+    let mut start = StepEnd {
+        y: y0,
+        dy: dy0 * h,
+        ddy: ddy0 * h * h,
+    };
+    for k in 0..n_steps {
+        let mut next = w;
+        for j in 0..m {
+            next[j] = w[j] * e[j];
+        }
+        let end = ends(&next[..m]);
+        if !(end.y.is_finite() && end.dy.is_finite()) {
+            return Err(SolverError::NonFiniteState {
+                t: (k + 1) as f64 * h,
+                index: 0,
+            });
+        }
+        let t0 = k as f64 * h;
+        let cur = w;
+        let poly = || {
+            let mut c = [0.0; MAX_COEFFS];
+            let mut p = cur;
+            for (j, cj) in c[..len].iter_mut().enumerate() {
+                if j > 0 {
+                    for i in 0..m {
+                        p[i] = p[i] * mu[i] / j as f64;
+                    }
+                }
+                *cj = p[..m].iter().map(|z| z.re).sum();
+            }
+            OutputSegment::from_array(t0, h, c, len)
+        };
+        acc.push_lazy(t0, h, start, end, poly);
+        start = end;
+        w = next;
+    }
+    Ok(acc.finish(IntegrationStatus::Completed))
+}
+
+/// y, y′, y″ at t = 0: c·x₀, c·Ax₀, c·A²x₀.
+fn initial_derivatives<const N: usize>(a: &SMatrix<f64, N, N>, spec: &ResponseSpec<N>) -> [f64; 3] {
+    let ax = a * spec.x0;
+    [
+        spec.output.dot(&spec.x0),
+        spec.output.dot(&ax),
+        spec.output.dot(&(a * ax)),
+    ]
+}
+
+/// The response metrics of x′ = A x by the modal sum, falling back to the exact propagator
+/// where the eigenvector matrix is ill-conditioned; returns which path was taken.
+///
+/// Agrees with [`evaluate_response_exact`] to round-off on the modal path (tested to 10⁻¹⁰ on
+/// random gear devices).
+pub fn evaluate_response_modal<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    spec: &ResponseSpec<N>,
+    settings: &ModalSettings,
+) -> Result<(ResponseMetrics, ModalPath), SolverError> {
+    settings.validate()?;
+    spec.validate()?;
+    match ModalDecomposition::new(a, settings.max_condition)? {
+        Ok(dec) => {
+            let terms = dec.output_terms(&spec.x0, &spec.output);
+            let m = modal_metrics::<N>(
+                &terms,
+                spec.window,
+                spec.band,
+                settings.max_step_norm,
+                false,
+                initial_derivatives(a, spec),
+            )?
+            .metrics;
+            Ok((
+                m,
+                ModalPath::Modal {
+                    condition: dec.condition,
+                },
+            ))
+        }
+        Err(reason) => Ok((
+            evaluate_response_exact(a, spec, &settings.fallback)?,
+            ModalPath::Fallback(reason),
+        )),
+    }
+}
+
+/// Metrics and every extremum (time order) of the response of x′ = A x, modal path with the
+/// same fallback as [`evaluate_response_modal`].
+pub fn analyse_response_modal<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    spec: &ResponseSpec<N>,
+    settings: &ModalSettings,
+) -> Result<(ResponseAnalysis, ModalPath), SolverError> {
+    settings.validate()?;
+    spec.validate()?;
+    match ModalDecomposition::new(a, settings.max_condition)? {
+        Ok(dec) => {
+            let terms = dec.output_terms(&spec.x0, &spec.output);
+            let r = modal_metrics::<N>(
+                &terms,
+                spec.window,
+                spec.band,
+                settings.max_step_norm,
+                true,
+                initial_derivatives(a, spec),
+            )?;
+            Ok((
+                r,
+                ModalPath::Modal {
+                    condition: dec.condition,
+                },
+            ))
+        }
+        Err(reason) => {
+            let traj = propagate_exact(a, &spec.x0, spec.window, &settings.fallback)?;
+            Ok((
+                analyse(&traj, &spec.output, spec.band, IntegrationStatus::Completed)?,
+                ModalPath::Fallback(reason),
+            ))
+        }
+    }
+}
