@@ -27,12 +27,14 @@
 //! ‖BV − VΛ‖ is not small, or when the Schur iteration does not converge, the evaluation falls
 //! back to the exact propagator of [`crate::linear`] and says so ([`ModalPath::Fallback`]).
 
+use std::ops::SubAssign;
+
 use nalgebra::{Complex, DMatrix, SMatrix, SVector};
 
 use crate::error::{SolverError, check_matrix_finite};
 use crate::integrate::IntegrationStatus;
-use crate::linear::{ExactSettings, taylor_degree};
 use crate::linear::propagate_exact;
+use crate::linear::{ExactSettings, taylor_degree};
 use crate::metrics::{
     MetricsAccumulator, ResponseAnalysis, ResponseMetrics, ResponseSpec, analyse,
     evaluate_response_exact,
@@ -286,23 +288,36 @@ impl<const N: usize> ModalDecomposition<N> {
                 continue;
             }
             let sigma = l + C64::new(1e-12 * norm_b, 1e-12 * norm_b);
+            // Two steps of inverse iteration (one is not enough: on the gear it leaves ~10 % of
+            // devices with residuals above 10⁻¹⁰, see tests/modal.rs).
             let mut x = start;
             for _ in 0..2 {
                 x = match shifted_solve(&bc, sigma, &x) {
                     Some(y) => y,
-                    None => return Ok(Err(FallbackReason::IllConditioned { condition: f64::INFINITY })),
+                    None => {
+                        return Ok(Err(FallbackReason::IllConditioned {
+                            condition: f64::INFINITY,
+                        }));
+                    }
                 };
                 let n = x.norm();
                 if !(n.is_finite() && n > 0.0) {
-                    return Ok(Err(FallbackReason::IllConditioned { condition: f64::INFINITY }));
+                    return Ok(Err(FallbackReason::IllConditioned {
+                        condition: f64::INFINITY,
+                    }));
                 }
                 x /= C64::new(n, 0.0);
             }
             v.set_column(k, &x);
         }
         // Residual of the eigen-pairs, relative to ‖B‖.
-        let residual = norm1_cols(&(bc * v - v * SMatrix::from_diagonal(&lambda))) / norm_b;
-        if !(residual <= 1e-10) {
+        let mut r = bc * v;
+        for k in 0..N {
+            let col = v.column(k) * lambda[k];
+            r.column_mut(k).sub_assign(&col);
+        }
+        let residual = norm1_cols(&r) / norm_b;
+        if residual.is_nan() || residual > 1e-10 {
             return Ok(Err(FallbackReason::InaccurateEigenvectors { residual }));
         }
         let mut v_inv = SMatrix::<C64, N, N>::identity();
@@ -313,7 +328,7 @@ impl<const N: usize> ModalDecomposition<N> {
             }));
         }
         let condition = norm1_cols(&v) * norm1_cols(&v_inv);
-        if !(condition <= max_condition) {
+        if condition.is_nan() || condition > max_condition {
             return Ok(Err(FallbackReason::IllConditioned { condition }));
         }
         Ok(Ok(Self {

@@ -20,7 +20,12 @@ const TOL: f64 = 1e-10;
 
 fn assert_same(m: &ResponseMetrics, e: &ResponseMetrics, what: &str) {
     let close = |a: f64, b: f64| (a - b).abs() <= TOL;
-    assert!(close(m.peak, e.peak), "{what}: peak {} vs {}", m.peak, e.peak);
+    assert!(
+        close(m.peak, e.peak),
+        "{what}: peak {} vs {}",
+        m.peak,
+        e.peak
+    );
     assert!(close(m.peak_time, e.peak_time), "{what}: peak time");
     assert!(close(m.second_peak, e.second_peak), "{what}: second peak");
     match (m.second_peak_time, e.second_peak_time) {
@@ -95,7 +100,8 @@ fn a_defective_matrix_falls_back_to_the_propagator_with_equal_metrics() {
         matches!(
             path,
             ModalPath::Fallback(
-                FallbackReason::IllConditioned { .. } | FallbackReason::InaccurateEigenvectors { .. }
+                FallbackReason::IllConditioned { .. }
+                    | FallbackReason::InaccurateEigenvectors { .. }
             )
         ),
         "{path:?}"
@@ -117,8 +123,8 @@ fn an_underdamped_oscillator_matches_its_closed_form() {
     // x = e^{−ζωt} sin(ω_d t)/ω_d: first extremum at ω_d t = arccos ζ (independent of both paths).
     let (w, z) = (2.0 * std::f64::consts::PI * 10.0, 0.1);
     let a = SMatrix::<f64, 2, 2>::new(0.0, 1.0, -w * w, -2.0 * z * w);
-    let (m, path) = evaluate_response_modal(&a, &oscillator_spec(), &ModalSettings::default())
-        .unwrap();
+    let (m, path) =
+        evaluate_response_modal(&a, &oscillator_spec(), &ModalSettings::default()).unwrap();
     assert!(matches!(path, ModalPath::Modal { .. }));
     let wd = w * (1.0 - z * z).sqrt();
     let t1 = z.acos() / wd;
@@ -156,7 +162,10 @@ fn bad_input_is_an_error_never_a_hang() {
     };
     assert!(matches!(
         evaluate_response_modal(&huge, &spec, &bad),
-        Err(SolverError::InvalidSetting { name: "max_condition", .. })
+        Err(SolverError::InvalidSetting {
+            name: "max_condition",
+            ..
+        })
     ));
 }
 
@@ -170,15 +179,22 @@ fn every_extremum_matches_the_propagator() {
     };
     let a = g.state_matrix_s2(22.178410206258924);
     let spec = ResponseSpec::<9>::paper(PSI, ALPHA).unwrap();
-    let (m, path) =
-        solver::analyse_response_modal(&a, &spec, &ModalSettings::default()).unwrap();
+    let (m, path) = solver::analyse_response_modal(&a, &spec, &ModalSettings::default()).unwrap();
     assert!(matches!(path, ModalPath::Modal { .. }));
     let t = solver::propagate_exact(&a, &spec.x0, 0.5, &ExactSettings::default()).unwrap();
-    let e = solver::analyse(&t, &spec.output, spec.band, solver::IntegrationStatus::Completed)
-        .unwrap();
+    let e = solver::analyse(
+        &t,
+        &spec.output,
+        spec.band,
+        solver::IntegrationStatus::Completed,
+    )
+    .unwrap();
     assert_eq!(m.extrema.len(), e.extrema.len());
     for (x, y) in m.extrema.iter().zip(&e.extrema) {
         assert_eq!(x.kind, y.kind);
-        assert!((x.t - y.t).abs() <= TOL && (x.value - y.value).abs() <= TOL, "{x:?} {y:?}");
+        assert!(
+            (x.t - y.t).abs() <= TOL && (x.value - y.value).abs() <= TOL,
+            "{x:?} {y:?}"
+        );
     }
 }

@@ -153,6 +153,7 @@ impl Gear {
     /// states [ψ, η, φ, ψ′, η′, φ′, α, ε, ε′], and (10) with F_d = b ε″ + c ε′ + k ε:
     /// b ε″ = k_ψ (ψ − ε) − k ε − c ε′. Rows 0–6 are those of the 8-state matrix (ε enters the
     /// gear equations only through k_ψ (ψ − ε)).
+    #[allow(dead_code)] // not every test target that includes this file uses S2
     pub fn state_matrix_s2(&self, b: f64) -> SMatrix<f64, 9, 9> {
         let a8 = self.state_matrix();
         let mut a = SMatrix::<f64, 9, 9>::zeros();
