@@ -355,6 +355,63 @@ impl<const N: usize> ModalDecomposition<N> {
         self.lambda.iter().map(|l| l.norm()).fold(0.0, f64::max)
     }
 
+    /// y(t) = c·x(t) from x(0) = x₀, summed over every mode.
+    pub fn output_at(&self, x0: &SVector<f64, N>, output: &SVector<f64, N>, t: f64) -> f64 {
+        let (cv, beta) = self.projections(x0, output);
+        (0..N)
+            .map(|k| (cv[k] * beta[k] * (self.lambda[k] * t).exp()).re)
+            .sum()
+    }
+
+    /// ∂y(t)/∂p at fixed t for x′ = A(p) x, given ∂A/∂p (exact, no finite differences).
+    ///
+    /// With B = D⁻¹AD and D held fixed, ∂z(t) = ∫₀ᵗ e^{B(t−s)} ∂B e^{Bs} z₀ ds
+    /// = V (G ∘ Φ(t)) V⁻¹ z₀, G = V⁻¹ (D⁻¹ ∂A D) V, Φₖₗ(t) = (e^{λₖt} − e^{λₗt})/(λₖ − λₗ)
+    /// (t e^{λt} for λₖ = λₗ). At an interior extremum tᵢ(p) of y, y′(tᵢ) = 0, so this is also
+    /// d y(tᵢ(p); p)/dp (envelope theorem), the gradient of a peak.
+    ///
+    /// Round-off: Φₖₗ loses ε/|λₖ − λₗ|t relative for close eigenvalues; below
+    /// |λₖ − λₗ| t = 10⁻⁶ the midpoint form t e^{(λₖ+λₗ)t/2} is used, whose error is
+    /// (|λₖ − λₗ| t)²/24 ≤ 5·10⁻¹⁴ relative.
+    pub fn output_sensitivity(
+        &self,
+        x0: &SVector<f64, N>,
+        output: &SVector<f64, N>,
+        da: &SMatrix<f64, N, N>,
+        t: f64,
+    ) -> f64 {
+        let (cv, beta) = self.projections(x0, output);
+        let db = SMatrix::<C64, N, N>::from_fn(|i, j| {
+            C64::new(da[(i, j)] * self.d[j] / self.d[i], 0.0)
+        });
+        let g = self.v_inv * db * self.v;
+        let e: [C64; N] = std::array::from_fn(|k| (self.lambda[k] * t).exp());
+        let mut sum = C64::new(0.0, 0.0);
+        for k in 0..N {
+            for l in 0..N {
+                let dl = self.lambda[k] - self.lambda[l];
+                let phi = if (dl * t).norm() < 1e-6 {
+                    ((self.lambda[k] + self.lambda[l]) * (0.5 * t)).exp() * t
+                } else {
+                    (e[k] - e[l]) / dl
+                };
+                sum += cv[k] * g[(k, l)] * phi * beta[l];
+            }
+        }
+        sum.re
+    }
+
+    /// (c_z·vₖ)ₖ and β = V⁻¹z₀ for z₀ = D⁻¹x₀, c_z = Dc.
+    fn projections(
+        &self,
+        x0: &SVector<f64, N>,
+        output: &SVector<f64, N>,
+    ) -> (SVector<C64, N>, SVector<C64, N>) {
+        let z0 = x0.component_div(&self.d).map(|x| C64::new(x, 0.0));
+        let cz = output.component_mul(&self.d).map(|x| C64::new(x, 0.0));
+        (self.v.transpose() * cz, self.v_inv * z0)
+    }
+
     /// The output's modal terms: (rₖ, λₖ, weight), one per real eigenvalue (weight 1) and one
     /// per conjugate pair (the member with λ.im > 0, weight 2), with y(t) = Σ weight·Re(rₖe^{λₖt}).
     pub fn output_terms(

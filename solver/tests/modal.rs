@@ -10,7 +10,7 @@ use nalgebra::{SMatrix, SVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use solver::{
-    ExactSettings, FallbackReason, ModalPath, ModalSettings, ResponseMetrics, ResponseSpec,
+    ExactSettings, FallbackReason, ModalDecomposition, ModalPath, ModalSettings, ResponseMetrics, ResponseSpec,
     SolverError, evaluate_response_exact, evaluate_response_modal,
 };
 
@@ -195,6 +195,84 @@ fn every_extremum_matches_the_propagator() {
         assert!(
             (x.t - y.t).abs() <= TOL && (x.value - y.value).abs() <= TOL,
             "{x:?} {y:?}"
+        );
+    }
+}
+
+/// ∂A/∂k and ∂A/∂c of the 8-state gear: only row 7, c ε′ = k_ψ (ψ − ε) − k ε, depends on the
+/// device: A₇₀ = k_ψ/c, A₇₇ = −(k_ψ + k)/c (differentiated by hand).
+fn device_derivatives(g: &Gear) -> (SMatrix<f64, 8, 8>, SMatrix<f64, 8, 8>) {
+    let mut dk = SMatrix::<f64, 8, 8>::zeros();
+    dk[(7, 7)] = -1.0 / g.c;
+    let mut dc = SMatrix::<f64, 8, 8>::zeros();
+    dc[(7, PSI)] = -g.k_psi / (g.c * g.c);
+    dc[(7, 7)] = (g.k_psi + g.k) / (g.c * g.c);
+    (dk, dc)
+}
+
+fn bump_k(g: &Gear, h: f64) -> Gear {
+    Gear { k: g.k + h, ..*g }
+}
+
+fn bump_c(g: &Gear, h: f64) -> Gear {
+    Gear { c: g.c + h, ..*g }
+}
+
+#[test]
+fn output_sensitivity_matches_central_differences() {
+    let spec = ResponseSpec::<8>::paper(PSI, ALPHA).unwrap();
+    let g = Gear::default();
+    let (dk, dc) = device_derivatives(&g);
+    let dec = |g: &Gear| ModalDecomposition::new(&g.state_matrix(), 1e5).unwrap().unwrap();
+    let d0 = dec(&g);
+    for t in [0.0, 0.013, 0.05, 0.2, 0.5] {
+        for (name, da, bump) in [
+            ("k", dk, bump_k as fn(&Gear, f64) -> Gear),
+            ("c", dc, bump_c),
+        ] {
+            let p = if name == "k" { g.k } else { g.c };
+            // Central differences with h = 1e-4 p: truncation O(h²) ~ 1e-8 relative, round-off
+            // ε|y|/h ~ 1e-11 absolute; 1e-6 of the largest sensitivity covers both.
+            let h = 1e-4 * p;
+            let yp = dec(&bump(&g, h)).output_at(&spec.x0, &spec.output, t);
+            let ym = dec(&bump(&g, -h)).output_at(&spec.x0, &spec.output, t);
+            let fd = (yp - ym) / (2.0 * h);
+            let exact = d0.output_sensitivity(&spec.x0, &spec.output, &da, t);
+            let scale = 0.01 / p; // |∂y/∂p| is at most ~ ψ_peak / p here
+            assert!(
+                (exact - fd).abs() <= 1e-6 * scale,
+                "∂y({t})/∂{name}: exact {exact}, fd {fd}"
+            );
+        }
+    }
+}
+
+#[test]
+fn peak_gradient_by_the_envelope_theorem_matches_differences_of_the_propagator() {
+    // d ψ_peak/dp = sign(y_peak) ∂y/∂p at the peak time; checked against central differences
+    // of the *propagator's* peak (independent of the modal code). The peak is a unique interior
+    // extremum at the default device, so ψ_peak is smooth there.
+    let spec = ResponseSpec::<8>::paper(PSI, ALPHA).unwrap();
+    let g = Gear::default();
+    let (dk, dc) = device_derivatives(&g);
+    let peak = |g: &Gear| {
+        evaluate_response_exact(&g.state_matrix(), &spec, &ExactSettings::default()).unwrap()
+    };
+    let m0 = peak(&g);
+    assert!(m0.peak_time > 0.0 && m0.peak_time < spec.window);
+    let d0 = ModalDecomposition::new(&g.state_matrix(), 1e5).unwrap().unwrap();
+    for (p, da, up, down) in [
+        (g.k, dk, Gear { k: g.k * (1.0 + 1e-4), ..g }, Gear { k: g.k * (1.0 - 1e-4), ..g }),
+        (g.c, dc, Gear { c: g.c * (1.0 + 1e-4), ..g }, Gear { c: g.c * (1.0 - 1e-4), ..g }),
+    ] {
+        let fd = (peak(&up).peak - peak(&down).peak) / (2e-4 * p);
+        let exact = m0.peak_value.signum()
+            * d0.output_sensitivity(&spec.x0, &spec.output, &da, m0.peak_time);
+        // Same budget as above: O(h²) truncation ~1e-8 relative plus the peak's 1e-13 s
+        // location error, which enters only at second order (y′ = 0 there).
+        assert!(
+            (exact - fd).abs() <= 1e-6 * fd.abs().max(1e-3 * 0.01 / p),
+            "exact {exact}, fd {fd}"
         );
     }
 }
