@@ -29,6 +29,7 @@ pub mod lagrange;
 pub mod network;
 pub mod reduce;
 pub mod runtime;
+pub mod sensitivity;
 pub mod spec;
 
 pub use error::SpecError;

@@ -17,7 +17,7 @@
 //! A is balanced by a bounded Parlett–Reinsch loop of powers of two (private, at most
 //! [`BALANCE_SWEEPS`] sweeps, so no input can make it loop for ever); eigenvalues come from the
 //! real Schur form with an iteration limit; each eigenvector from two steps of inverse iteration
-//! (one complex LU of B − λI, λ nudged off the exact eigenvalue by a relative 10⁻¹²·‖B‖).
+//! (one complex LU of B − λI reused for both, λ nudged off the exact eigenvalue by a relative 10⁻¹²·‖B‖).
 //!
 //! ## Fallback
 //! The modal sum loses about κ(V)·ε of the modal amplitudes to round-off, κ(V) the condition
@@ -172,18 +172,61 @@ fn balance<const N: usize>(b: &mut SMatrix<f64, N, N>) -> SVector<f64, N> {
     d
 }
 
-/// Solves (B − σI) x = rhs for complex σ; None if the LU is singular.
-fn shifted_solve<const N: usize>(
-    b: &SMatrix<C64, N, N>,
-    sigma: C64,
-    rhs: &SVector<C64, N>,
-) -> Option<SVector<C64, N>> {
-    let mut m = *b;
-    for i in 0..N {
-        m[(i, i)] -= sigma;
+/// An LU factorisation P M = L U with partial pivoting (L's multipliers below U's diagonal),
+/// kept so that inverse iteration solves twice with one factorisation.
+struct Lu<const N: usize> {
+    lu: SMatrix<C64, N, N>,
+    perm: [usize; N],
+}
+
+impl<const N: usize> Lu<N> {
+    /// Factors B − σI; None if a pivot is zero or not finite.
+    fn shifted(b: &SMatrix<C64, N, N>, sigma: C64) -> Option<Self> {
+        let mut lu = *b;
+        for i in 0..N {
+            lu[(i, i)] -= sigma;
+        }
+        let mut perm: [usize; N] = std::array::from_fn(|i| i);
+        for col in 0..N {
+            let p = (col..N)
+                .max_by(|&i, &j| lu[(i, col)].norm().total_cmp(&lu[(j, col)].norm()))
+                .unwrap_or(col);
+            let piv = lu[(p, col)];
+            if !(piv.norm() > 0.0 && piv.norm().is_finite()) {
+                return None;
+            }
+            lu.swap_rows(col, p);
+            perm.swap(col, p);
+            for i in col + 1..N {
+                let f = lu[(i, col)] / piv;
+                lu[(i, col)] = f;
+                for j in col + 1..N {
+                    let v = lu[(col, j)];
+                    lu[(i, j)] -= f * v;
+                }
+            }
+        }
+        Some(Self { lu, perm })
     }
-    let mut x = *rhs;
-    solve_in_place(&mut m, &mut x).then_some(x)
+
+    /// Solves with the factorisation.
+    fn solve(&self, rhs: &SVector<C64, N>) -> SVector<C64, N> {
+        let mut x = SVector::<C64, N>::from_fn(|i, _| rhs[self.perm[i]]);
+        for i in 0..N {
+            for k in 0..i {
+                let v = self.lu[(i, k)] * x[k];
+                x[i] -= v;
+            }
+        }
+        for i in (0..N).rev() {
+            for k in i + 1..N {
+                let v = self.lu[(i, k)] * x[k];
+                x[i] -= v;
+            }
+            x[i] /= self.lu[(i, i)];
+        }
+        x
+    }
 }
 
 /// Gaussian elimination with partial pivoting on M X = R, in place (X overwrites R); false if a
@@ -290,21 +333,18 @@ impl<const N: usize> ModalDecomposition<N> {
             let sigma = l + C64::new(1e-12 * norm_b, 1e-12 * norm_b);
             // Two steps of inverse iteration (one is not enough: on the gear it leaves ~10 % of
             // devices with residuals above 10⁻¹⁰, see tests/modal.rs).
+            let singular = FallbackReason::IllConditioned {
+                condition: f64::INFINITY,
+            };
+            let Some(lu) = Lu::shifted(&bc, sigma) else {
+                return Ok(Err(singular));
+            };
             let mut x = start;
             for _ in 0..2 {
-                x = match shifted_solve(&bc, sigma, &x) {
-                    Some(y) => y,
-                    None => {
-                        return Ok(Err(FallbackReason::IllConditioned {
-                            condition: f64::INFINITY,
-                        }));
-                    }
-                };
+                x = lu.solve(&x);
                 let n = x.norm();
                 if !(n.is_finite() && n > 0.0) {
-                    return Ok(Err(FallbackReason::IllConditioned {
-                        condition: f64::INFINITY,
-                    }));
+                    return Ok(Err(singular));
                 }
                 x /= C64::new(n, 0.0);
             }
@@ -381,9 +421,8 @@ impl<const N: usize> ModalDecomposition<N> {
         t: f64,
     ) -> f64 {
         let (cv, beta) = self.projections(x0, output);
-        let db = SMatrix::<C64, N, N>::from_fn(|i, j| {
-            C64::new(da[(i, j)] * self.d[j] / self.d[i], 0.0)
-        });
+        let db =
+            SMatrix::<C64, N, N>::from_fn(|i, j| C64::new(da[(i, j)] * self.d[j] / self.d[i], 0.0));
         let g = self.v_inv * db * self.v;
         let e: [C64; N] = std::array::from_fn(|k| (self.lambda[k] * t).exp());
         let mut sum = C64::new(0.0, 0.0);

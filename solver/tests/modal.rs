@@ -10,8 +10,8 @@ use nalgebra::{SMatrix, SVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use solver::{
-    ExactSettings, FallbackReason, ModalDecomposition, ModalPath, ModalSettings, ResponseMetrics, ResponseSpec,
-    SolverError, evaluate_response_exact, evaluate_response_modal,
+    ExactSettings, FallbackReason, ModalDecomposition, ModalPath, ModalSettings, ResponseMetrics,
+    ResponseSpec, SolverError, evaluate_response_exact, evaluate_response_modal,
 };
 
 /// Both paths locate the same events by Newton to 1e-13 s on polynomials exact to round-off,
@@ -223,7 +223,11 @@ fn output_sensitivity_matches_central_differences() {
     let spec = ResponseSpec::<8>::paper(PSI, ALPHA).unwrap();
     let g = Gear::default();
     let (dk, dc) = device_derivatives(&g);
-    let dec = |g: &Gear| ModalDecomposition::new(&g.state_matrix(), 1e5).unwrap().unwrap();
+    let dec = |g: &Gear| {
+        ModalDecomposition::new(&g.state_matrix(), 1e5)
+            .unwrap()
+            .unwrap()
+    };
     let d0 = dec(&g);
     for t in [0.0, 0.013, 0.05, 0.2, 0.5] {
         for (name, da, bump) in [
@@ -260,10 +264,34 @@ fn peak_gradient_by_the_envelope_theorem_matches_differences_of_the_propagator()
     };
     let m0 = peak(&g);
     assert!(m0.peak_time > 0.0 && m0.peak_time < spec.window);
-    let d0 = ModalDecomposition::new(&g.state_matrix(), 1e5).unwrap().unwrap();
+    let d0 = ModalDecomposition::new(&g.state_matrix(), 1e5)
+        .unwrap()
+        .unwrap();
     for (p, da, up, down) in [
-        (g.k, dk, Gear { k: g.k * (1.0 + 1e-4), ..g }, Gear { k: g.k * (1.0 - 1e-4), ..g }),
-        (g.c, dc, Gear { c: g.c * (1.0 + 1e-4), ..g }, Gear { c: g.c * (1.0 - 1e-4), ..g }),
+        (
+            g.k,
+            dk,
+            Gear {
+                k: g.k * (1.0 + 1e-4),
+                ..g
+            },
+            Gear {
+                k: g.k * (1.0 - 1e-4),
+                ..g
+            },
+        ),
+        (
+            g.c,
+            dc,
+            Gear {
+                c: g.c * (1.0 + 1e-4),
+                ..g
+            },
+            Gear {
+                c: g.c * (1.0 - 1e-4),
+                ..g
+            },
+        ),
     ] {
         let fd = (peak(&up).peak - peak(&down).peak) / (2e-4 * p);
         let exact = m0.peak_value.signum()
