@@ -30,8 +30,7 @@ use nalgebra::{DMatrix, SMatrix, SVector};
 
 use crate::error::{SolverError, check_finite, check_initial_state, check_matrix_finite};
 use crate::integrate::{DenseOutput, check_time};
-use crate::metrics::StepEnd;
-use crate::poly::{MAX_COEFFS, OutputSegment};
+use crate::poly::{MAX_COEFFS, OutputSegment, StepEnd};
 
 /// Settings of exact propagation; build them with [`ExactSettings::builder`].
 ///
@@ -132,7 +131,7 @@ pub struct ExactPropagator<const N: usize> {
 }
 
 /// The smallest Taylor degree m whose tail bound θ^{m+1}/(m+1)! · e^θ is below ε/4.
-fn taylor_degree(theta: f64) -> usize {
+pub(crate) fn taylor_degree(theta: f64) -> usize {
     let target = 0.25 * f64::EPSILON * (-theta).exp();
     let mut term = 1.0; // θ^j / j!
     for j in 1..MAX_COEFFS {
