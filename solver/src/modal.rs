@@ -420,24 +420,50 @@ impl<const N: usize> ModalDecomposition<N> {
         da: &SMatrix<f64, N, N>,
         t: f64,
     ) -> f64 {
+        let mut out = [0.0];
+        self.output_sensitivities(x0, output, da, &[t], &mut out);
+        out[0]
+    }
+
+    /// [`Self::output_sensitivity`] at several times, `out[i]` = ∂y(`times[i]`)/∂p; the
+    /// projection G = V⁻¹ ∂B V is formed once for all of them.
+    ///
+    /// # Panics
+    /// If `out` is shorter than `times`.
+    pub fn output_sensitivities(
+        &self,
+        x0: &SVector<f64, N>,
+        output: &SVector<f64, N>,
+        da: &SMatrix<f64, N, N>,
+        times: &[f64],
+        out: &mut [f64],
+    ) {
         let (cv, beta) = self.projections(x0, output);
         let db =
             SMatrix::<C64, N, N>::from_fn(|i, j| C64::new(da[(i, j)] * self.d[j] / self.d[i], 0.0));
-        let g = self.v_inv * db * self.v;
-        let e: [C64; N] = std::array::from_fn(|k| (self.lambda[k] * t).exp());
-        let mut sum = C64::new(0.0, 0.0);
+        let mut g = self.v_inv * db * self.v;
+        // Fold the projections in once: Gₖₗ ← (c·vₖ) Gₖₗ βₗ.
         for k in 0..N {
             for l in 0..N {
-                let dl = self.lambda[k] - self.lambda[l];
-                let phi = if (dl * t).norm() < 1e-6 {
-                    ((self.lambda[k] + self.lambda[l]) * (0.5 * t)).exp() * t
-                } else {
-                    (e[k] - e[l]) / dl
-                };
-                sum += cv[k] * g[(k, l)] * phi * beta[l];
+                g[(k, l)] *= cv[k] * beta[l];
             }
         }
-        sum.re
+        for (&t, o) in times.iter().zip(out.iter_mut()) {
+            let e: [C64; N] = std::array::from_fn(|k| (self.lambda[k] * t).exp());
+            let mut sum = C64::new(0.0, 0.0);
+            for k in 0..N {
+                for l in 0..N {
+                    let dl = self.lambda[k] - self.lambda[l];
+                    let phi = if (dl * t).norm() < 1e-6 {
+                        ((self.lambda[k] + self.lambda[l]) * (0.5 * t)).exp() * t
+                    } else {
+                        (e[k] - e[l]) / dl
+                    };
+                    sum += g[(k, l)] * phi;
+                }
+            }
+            *o = sum.re;
+        }
     }
 
     /// (c_z·vₖ)ₖ and β = V⁻¹z₀ for z₀ = D⁻¹x₀, c_z = Dc.

@@ -14,6 +14,8 @@
 //! - [`nelder_mead()`]: Nelder–Mead simplex (MATLAB's `fminsearch`), same constraint handling;
 //! - [`refine()`]: trust-region SQP steps solved by Clarabel, around a pattern-search optimum,
 //!   never returning a worse or less feasible point;
+//! - [`minimax_refine()`]: the same kind of steps for min maxᵢ fᵢ in epigraph form, with exact
+//!   gradients of smooth pieces (peaks of a response: [`ResponseMinimax`]) and a KKT certificate;
 //! - [`least_squares()`]: bounded Levenberg–Marquardt with Clarabel QP steps;
 //! - [`solve_qp()`]: the plain "solve this QP with Clarabel" helper.
 //!
@@ -47,11 +49,13 @@ mod auglag;
 mod error;
 mod fd;
 pub mod least_squares;
+pub mod minimax;
 pub mod nelder_mead;
 pub mod pattern;
 mod problem;
 pub mod qp;
 pub mod refine;
+pub mod response_pieces;
 mod result;
 pub mod space;
 
@@ -62,10 +66,15 @@ pub use least_squares::{
     LeastSquaresBuilder, LeastSquaresResult, LeastSquaresSettings, LeastSquaresStatus, ResidualFn,
     Residuals, least_squares,
 };
+pub use minimax::{
+    ActivePiece, BoundMultiplier, KktCertificate, MinimaxBuilder, MinimaxProblem, MinimaxResult,
+    MinimaxSettings, MinimaxStatus, Piece, PieceError, PieceKind, PieceRole, minimax_refine,
+};
 pub use nelder_mead::{NelderMeadBuilder, NelderMeadSettings, nelder_mead};
 pub use pattern::{PatternSearchBuilder, PatternSearchSettings, PollMode, pattern_search};
 pub use problem::{Constrained, Objective, Problem, max_violation};
-pub use qp::{Qp, QpSolution, QpStatus, solve_qp};
+pub use qp::{Qp, QpSolution, QpStatus, solve_qp, solve_qp_limited};
 pub use refine::{KktResidual, RefineBuilder, RefineResult, RefineSettings, RefineStatus, refine};
+pub use response_pieces::{MatrixAndDerivatives, ResponseMinimax};
 pub use result::{OptimResult, Status, Tolerance, TraceEntry};
 pub use space::{Scale, Space, Variable};

@@ -170,9 +170,18 @@ impl QpSolution {
     }
 }
 
+/// Clarabel's default interior-point iteration limit, used by [`solve_qp`].
+pub const QP_MAX_ITERATIONS: u32 = 200;
+
 /// Solves a dense convex QP with Clarabel. Errors only for malformed data; an infeasible or
 /// unbounded QP is reported in [`QpSolution::status`].
 pub fn solve_qp(qp: &Qp) -> Result<QpSolution, OptimError> {
+    solve_qp_limited(qp, QP_MAX_ITERATIONS)
+}
+
+/// [`solve_qp`] with at most `max_iterations` interior-point iterations (a run cut short is
+/// reported as Clarabel's `MaxIterations` status, never as solved).
+pub fn solve_qp_limited(qp: &Qp, max_iterations: u32) -> Result<QpSolution, OptimError> {
     qp.validate()?;
     let n = qp.q.len();
     let (k, m) = (qp.a_eq.nrows(), qp.a_ineq.nrows());
@@ -211,6 +220,7 @@ pub fn solve_qp(qp: &Qp) -> Result<QpSolution, OptimError> {
         .tol_gap_abs(1e-10)
         .tol_gap_rel(1e-10)
         .tol_feas(1e-10)
+        .max_iter(max_iterations)
         .build()
         .map_err(|e| OptimError::Clarabel(e.to_string()))?;
     let mut solver = DefaultSolver::new(&p_csc, qp.q.as_slice(), &a_csc, &b, &cones, settings)

@@ -610,7 +610,7 @@ impl StepData<'_> {
 }
 
 /// Powell-damped BFGS update of `h` with step `d` and gradient change `y`.
-fn damped_bfgs(h: &mut DMatrix<f64>, d: &DVector<f64>, y: &DVector<f64>) {
+pub(super) fn damped_bfgs(h: &mut DMatrix<f64>, d: &DVector<f64>, y: &DVector<f64>) {
     let hd = &*h * d;
     let dhd = d.dot(&hd);
     if dhd <= 1e-300 {
