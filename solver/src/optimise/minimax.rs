@@ -357,6 +357,8 @@ pub struct MinimaxResult {
     pub f: f64,
     /// F at the start.
     pub f_start: f64,
+    /// maxⱼ max(0, cⱼ) at the start (+∞ if the start failed).
+    pub violation_start: f64,
     /// maxⱼ max(0, cⱼ(x)).
     pub max_violation: f64,
     /// The pieces at `x` (gradients in physical units).
@@ -474,6 +476,7 @@ pub fn minimax_refine<P: MinimaxProblem + ?Sized>(
                 x: x0.to_vec(),
                 f: f64::INFINITY,
                 f_start: f64::INFINITY,
+                violation_start: f64::INFINITY,
                 max_violation: f64::INFINITY,
                 pieces: Vec::new(),
                 certificate: None,
@@ -488,7 +491,7 @@ pub fn minimax_refine<P: MinimaxProblem + ?Sized>(
             });
         }
     };
-    let f_start = cur.f;
+    let (f_start, violation_start) = (cur.f, cur.v);
     // The unit of the objective: F and its gradients are divided by max(|F|, max‖∇fᵢ‖∞) of the
     // start, so the QPs see numbers of order 1 whatever the problem's magnitude (1e±300).
     let unit = match cur
@@ -537,7 +540,15 @@ pub fn minimax_refine<P: MinimaxProblem + ?Sized>(
             }
             iterations += 1;
             let target = if cur.v <= ctol { cur.v } else { 0.0 };
-            let step = StepQp::build(&cur, h, (&lo, &hi), delta, target, settings.elastic_weight);
+            let step = StepQp::build(
+                &cur,
+                h,
+                (&lo, &hi),
+                delta,
+                target,
+                settings.elastic_weight,
+                None,
+            );
             // Data Clarabel cannot take (an overflowed Hessian) is a failed QP, not an error.
             let sol = solve_qp_limited(&step.qp, settings.qp_max_iterations);
             let status = sol.as_ref().map_or(QpStatus::NumericalError, |s| s.status);
@@ -582,6 +593,52 @@ pub fn minimax_refine<P: MinimaxProblem + ?Sized>(
                     t.v < cur.v
                 }
             });
+            // A step the constraints' curvature made less feasible: one second-order correction,
+            // each linearised constraint tightened by the linearisation error seen at the trial.
+            let (mut ok, mut trial, mut d, mut sol, mut step) = (ok, trial, d, sol, step);
+            if let Some(t) = trial.as_ref().filter(|t| !ok && t.v > cur.v)
+                && evaluations < settings.max_evaluations
+            {
+                let mut shift = vec![0.0; cur.pieces.len()];
+                for &i in &step.constraint_rows {
+                    if let Some(j) = matching_piece(&cur.pieces[i], &t.pieces) {
+                        shift[i] = (t.vals[j] - cur.vals[i] - cur.grads[i].dot(&d)).max(0.0);
+                    }
+                }
+                let step2 = StepQp::build(
+                    &cur,
+                    h,
+                    (&lo, &hi),
+                    delta,
+                    target,
+                    settings.elastic_weight,
+                    Some(&shift),
+                );
+                if let Ok(sol2) = solve_qp_limited(&step2.qp, settings.qp_max_iterations)
+                    && sol2.is_solved()
+                {
+                    let d2 = sol2.x.rows(0, n).into_owned();
+                    let mut st: Vec<f64> =
+                        cur.s.iter().zip(d2.iter()).map(|(a, b)| a + b).collect();
+                    space.project(&mut st);
+                    let mut xt = vec![0.0; n];
+                    space.to_physical(&st, &mut xt);
+                    evaluations += 1;
+                    match evaluate(problem, space, st, xt, unit) {
+                        Ok(t2)
+                            if (cur.v <= ctol && t2.v <= cur.v && t2.f < cur.f)
+                                || (cur.v > ctol && t2.v < cur.v) =>
+                        {
+                            (ok, trial, d, sol, step) = (true, Some(t2), d2, sol2, step2);
+                        }
+                        Ok(_) => {}
+                        Err(e) => {
+                            failed += 1;
+                            failure = Some(e);
+                        }
+                    }
+                }
+            }
             if let (true, Some(t)) = (ok, trial) {
                 let (actual, predicted) = if cur.v <= ctol {
                     let dhd = (d.transpose() * &*h * &d)[(0, 0)];
@@ -621,6 +678,7 @@ pub fn minimax_refine<P: MinimaxProblem + ?Sized>(
         x: cur.x,
         f: cur.f * unit,
         f_start,
+        violation_start,
         max_violation: cur.v,
         pieces: cur.pieces,
         certificate,
@@ -650,6 +708,7 @@ impl StepQp {
         delta: f64,
         target: f64,
         elastic_weight: f64,
+        shift: Option<&[f64]>,
     ) -> Self {
         let n = cur.s.len();
         let role = |i: usize| cur.pieces[i].role;
@@ -699,7 +758,7 @@ impl StepQp {
             a.view_mut((no + r, 0), (1, n))
                 .copy_from(&cur.grads[i].transpose());
             a[(no + r, n + 1 + r)] = -1.0;
-            b[no + r] = target - cur.vals[i];
+            b[no + r] = target - cur.vals[i] - shift.map_or(0.0, |sh| sh[i]);
         }
         let mut lower = DVector::zeros(nv);
         let mut upper = DVector::from_element(nv, f64::INFINITY);
