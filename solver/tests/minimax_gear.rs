@@ -172,6 +172,11 @@ fn run_case<const N: usize>(
     p.settling_limit = Some(T_SETTLE_MAX);
     p.second_peak_max = bound;
     let r = minimax_refine(&mut p, &space(N - 6), start, &MinimaxSettings::default()).unwrap();
+    if std::env::var("MINIMAX_TRACE").is_ok() {
+        for t in &r.trace {
+            eprintln!("  {t:?}");
+        }
+    }
     eprintln!(
         "{name}: {:?} F {:.9} -> {:.9} in {} QPs at {:?}; cert {:?}",
         r.status,
@@ -261,18 +266,30 @@ fn s1_and_s1_dagger_are_certified_local_optima() {
     }
 }
 
-/// S2 and S2† (3 parameters): the refinement does NOT yet reach the certificate within 30 QPs
-/// (the peak is the early rigid-device bump, with a gradient ~1e-3 of F per unit scaled step,
-/// against two settling pieces whose curvature the BFGS model misses). What must hold anyway:
-/// a named status, never worse or less feasible, no panic.
+/// S2 (3 parameters, from the rounded shipped optimum): certified and box-checked like S1.
 #[test]
-fn s2_and_s2_dagger_are_never_worse() {
-    for (name, start, bound) in [
-        ("S2", [4.01e6, 1.71e4, 459.5], None),
-        ("S2†", [7.40e5, 1.27e4, 146.3], Some(S2_DAGGER_BOUND)),
-    ] {
-        let r = run_case(name, s2, &start, bound);
-        never_worse(name, &r);
-        assert!(r.iterations <= 30);
-    }
+fn s2_is_a_certified_local_optimum() {
+    let r = run_case("S2", s2, &[4.01e6, 1.71e4, 459.5], None);
+    assert_eq!(r.status, MinimaxStatus::Converged, "S2: {r:#?}");
+    let c = r.certificate.as_ref().unwrap();
+    assert!(
+        c.stationarity <= 1e-6 && c.complementarity <= 1e-6,
+        "S2: {c:#?}"
+    );
+    assert!(r.max_violation <= 1e-6 && r.iterations <= 30);
+    never_worse("S2", &r);
+    box_check("S2", s2, &r.x, None, 10_000);
+}
+
+/// S2†: the refinement does NOT reach the certificate within 30 QPs. It follows a curved valley
+/// along the settling and second-peak limits (multipliers ~1e-5) with steps ≤ 5e-4 scaled; at
+/// twice that, the constraint curvature the linearisation misses breaks feasibility even after
+/// the second-order correction. What must hold anyway: a named status (here MaxIterations), F
+/// decreasing once feasible, never less feasible than the start.
+#[test]
+fn s2_dagger_is_never_worse_but_not_certified() {
+    let r = run_case("S2†", s2, &[7.40e5, 1.27e4, 146.3], Some(S2_DAGGER_BOUND));
+    never_worse("S2†", &r);
+    assert!(r.max_violation <= 1e-6 && r.iterations <= 30);
+    assert_eq!(r.status, MinimaxStatus::MaxIterations);
 }

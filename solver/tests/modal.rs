@@ -154,8 +154,13 @@ fn bad_input_is_an_error_never_a_hang() {
     let tiny = SMatrix::<f64, 2, 2>::new(-1e-2, 1e-300, 0.0, -1e-300);
     let (m, _) = evaluate_response_modal(&tiny, &spec, &s).unwrap();
     assert!(m.peak.is_finite() && m.final_value.is_finite());
-    let e = evaluate_response_exact(&tiny, &spec, &ExactSettings::default()).unwrap();
-    assert!((m.peak - e.peak).abs() <= 1e-15, "{} vs {}", m.peak, e.peak);
+    // The exact propagator's matrix-scale guard (branch `scan`) rejects 1e-300 entries by name;
+    // where it accepts them, both paths must agree.
+    match evaluate_response_exact(&tiny, &spec, &ExactSettings::default()) {
+        Ok(e) => assert!((m.peak - e.peak).abs() <= 1e-15, "{} vs {}", m.peak, e.peak),
+        Err(SolverError::StateMatrixEntryTooSmall { row: 0, col: 1, .. }) => {}
+        Err(other) => panic!("{other:?}"),
+    }
     let bad = ModalSettings {
         max_condition: f64::NAN,
         ..ModalSettings::default()

@@ -4,10 +4,13 @@
 
 use solver::optimise::*;
 
+/// (role, value, gradient) of one piece.
+type Triple = (PieceRole, f64, Vec<f64>);
+
 /// A problem from a closure writing (role, value, gradient) triples.
 struct Pieces<F>(F);
 
-impl<F: FnMut(&[f64]) -> Option<Vec<(PieceRole, f64, Vec<f64>)>>> MinimaxProblem for Pieces<F> {
+impl<F: FnMut(&[f64]) -> Option<Vec<Triple>>> MinimaxProblem for Pieces<F> {
     fn evaluate(&mut self, x: &[f64], pieces: &mut Vec<Piece>) -> Result<(), PieceError> {
         pieces.clear();
         let Some(list) = (self.0)(x) else {
@@ -120,8 +123,7 @@ fn chebyshev_line_of_exp_equioscillates() {
     assert!((r.f - e_opt).abs() < 1e-12);
 }
 
-fn max_xy_with_sum_constraint()
--> Pieces<impl FnMut(&[f64]) -> Option<Vec<(PieceRole, f64, Vec<f64>)>>> {
+fn max_xy_with_sum_constraint() -> Pieces<impl FnMut(&[f64]) -> Option<Vec<Triple>>> {
     // min max(x, y) s.t. 2 − x − y ≤ 0: optimum (1, 1), F = 1, λ = (½, ½), μ = ½.
     Pieces(|x: &[f64]| {
         Some(vec![

@@ -27,10 +27,12 @@
 //! change taken over the same pieces (matched at the new point by role, kind, branch, index and
 //! nearest time) and started at (maxᵢ‖∇fᵢ‖∞ / Δ₀) I.
 //!
-//! Acceptance (the guarantee, as in [`refine`](super::refine())): a trial point is accepted only
-//! if, from a feasible point (v ≤ `constraint_tolerance`), v_trial ≤ v and F_trial < F, and from an
+//! Acceptance (the guarantee): a trial point is accepted only if, from a feasible point
+//! (v ≤ ε = `constraint_tolerance`), v_trial ≤ max(v, ε/2) and F_trial < F, and from an
 //! infeasible one, v_trial < v. A trial point whose evaluation fails counts as rejected. So the
-//! result is never worse or less feasible than the start. Δ halves on rejection and on a ratio of
+//! result is never worse than a feasible start and stays feasible (v ≤ max(v_start, ε/2)), and
+//! is never less feasible than an infeasible start. (Unlike [`refine`](super::refine()), which
+//! keeps v ≤ v_start exactly: along a curved active constraint that rejects every step.) Δ halves on rejection and on a ratio of
 //! actual to predicted reduction < 0.25, doubles (≤ `max_radius`) on a ratio > 0.75 at the
 //! boundary.
 //!
@@ -348,6 +350,23 @@ pub struct KktCertificate {
     pub qp_status: QpStatus,
 }
 
+/// One step of the run: the QP solved at a point and what became of its trial point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MinimaxStep {
+    /// F at the current point.
+    pub f: f64,
+    /// Violation at the current point.
+    pub violation: f64,
+    /// Trust-region radius of the QP.
+    pub radius: f64,
+    /// ‖d‖∞ of the step (scaled units).
+    pub step: f64,
+    /// F and violation at the trial point (None if its evaluation failed or no QP solution).
+    pub trial: Option<(f64, f64)>,
+    /// Whether the step (possibly after its second-order correction) was accepted.
+    pub accepted: bool,
+}
+
 /// Outcome of [`minimax_refine`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct MinimaxResult {
@@ -381,6 +400,8 @@ pub struct MinimaxResult {
     pub qp_status: Option<QpStatus>,
     /// Final trust-region radius.
     pub radius: f64,
+    /// One entry per solved step QP.
+    pub trace: Vec<MinimaxStep>,
 }
 
 /// An evaluated point: scaled coordinates, pieces (physical and scaled gradients), F and v.
@@ -488,10 +509,14 @@ pub fn minimax_refine<P: MinimaxProblem + ?Sized>(
                 failure: Some(e),
                 qp_status: None,
                 radius: settings.initial_radius,
+                trace: Vec::new(),
             });
         }
     };
     let (f_start, violation_start) = (cur.f, cur.v);
+    // From a feasible point a step may raise the violation up to half the tolerance (never
+    // beyond it): holding it at exactly 0 rejects every step along a curved active constraint.
+    let slack = 0.5 * ctol;
     // The unit of the objective: F and its gradients are divided by max(|F|, max‖∇fᵢ‖∞) of the
     // start, so the QPs see numbers of order 1 whatever the problem's magnitude (1e±300).
     let unit = match cur
@@ -518,6 +543,7 @@ pub fn minimax_refine<P: MinimaxProblem + ?Sized>(
     let mut qp_status = None;
     let mut hess: Option<DMatrix<f64>> = None;
     let mut qp_failures = 0;
+    let mut trace = Vec::new();
 
     let status = 'outer: loop {
         let cert = certificate(&cur, space, (&lo, &hi), settings, unit)?;
@@ -588,7 +614,7 @@ pub fn minimax_refine<P: MinimaxProblem + ?Sized>(
             };
             let ok = trial.as_ref().is_some_and(|t| {
                 if cur.v <= ctol {
-                    t.v <= cur.v && t.f < cur.f
+                    t.v <= cur.v.max(slack) && t.f < cur.f
                 } else {
                     t.v < cur.v
                 }
@@ -626,7 +652,7 @@ pub fn minimax_refine<P: MinimaxProblem + ?Sized>(
                     evaluations += 1;
                     match evaluate(problem, space, st, xt, unit) {
                         Ok(t2)
-                            if (cur.v <= ctol && t2.v <= cur.v && t2.f < cur.f)
+                            if (cur.v <= ctol && t2.v <= cur.v.max(slack) && t2.f < cur.f)
                                 || (cur.v > ctol && t2.v < cur.v) =>
                         {
                             (ok, trial, d, sol, step) = (true, Some(t2), d2, sol2, step2);
@@ -639,6 +665,14 @@ pub fn minimax_refine<P: MinimaxProblem + ?Sized>(
                     }
                 }
             }
+            trace.push(MinimaxStep {
+                f: cur.f * unit,
+                violation: cur.v,
+                radius: delta,
+                step: d.amax(),
+                trial: trial.as_ref().map(|t| (t.f * unit, t.v)),
+                accepted: ok,
+            });
             if let (true, Some(t)) = (ok, trial) {
                 let (actual, predicted) = if cur.v <= ctol {
                     let dhd = (d.transpose() * &*h * &d)[(0, 0)];
@@ -690,6 +724,7 @@ pub fn minimax_refine<P: MinimaxProblem + ?Sized>(
         failure,
         qp_status,
         radius: delta,
+        trace,
     })
 }
 

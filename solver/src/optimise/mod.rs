@@ -68,7 +68,8 @@ pub use least_squares::{
 };
 pub use minimax::{
     ActivePiece, BoundMultiplier, KktCertificate, MinimaxBuilder, MinimaxProblem, MinimaxResult,
-    MinimaxSettings, MinimaxStatus, Piece, PieceError, PieceKind, PieceRole, minimax_refine,
+    MinimaxSettings, MinimaxStatus, MinimaxStep, Piece, PieceError, PieceKind, PieceRole,
+    minimax_refine,
 };
 pub use nelder_mead::{NelderMeadBuilder, NelderMeadSettings, nelder_mead};
 pub use pattern::{PatternSearchBuilder, PatternSearchSettings, PollMode, pattern_search};
