@@ -17,7 +17,9 @@
 //!
 //! Modules, in pipeline order: [`expr`] (symbolic expressions), [`spec`] (the data model),
 //! [`network`] (series/parallel devices), [`lagrange`] (names, energies, equations),
-//! [`reduce`] (first-order form), [`cse`] (shared evaluation of many expressions, for code
+//! [`singular`] (changes of coordinates for singular mass and damping matrices),
+//! [`reduce`] (first-order form), [`series_parallel`] (enumeration of every network of
+//! springs, dampers and inerters up to a size), [`cse`] (shared evaluation of many expressions, for code
 //! generation), [`error`] (typed errors with origins), [`runtime`] (types
 //! generated code uses).
 #![warn(missing_docs)]
@@ -29,6 +31,8 @@ pub mod lagrange;
 pub mod network;
 pub mod reduce;
 pub mod runtime;
+pub mod series_parallel;
+pub mod singular;
 pub mod spec;
 
 pub use error::SpecError;

@@ -27,6 +27,7 @@ use crate::error::SpecError;
 use crate::expr::{Expr, Sym};
 use crate::lagrange::{CoordKind, System};
 use crate::runtime::suggest;
+use crate::singular::{CoordChange, GenericPoint, find_change, transform};
 use crate::spec::Origin;
 
 /// The largest block of the mass matrix inverted symbolically.
@@ -115,6 +116,10 @@ pub struct Reduced {
     pub initial: Vec<f64>,
     /// `state_of[coord][order]`: the state holding coordinate `coord`'s derivative `order`.
     pub state_of: Vec<[Option<usize>; 2]>,
+    /// The changes of coordinates made for singular leading matrices, in order (empty for a
+    /// model whose mass matrix is regular). After them a pivot's state holds the common
+    /// motion of its group and the group's other coordinates are relative to it.
+    pub changes: Vec<CoordChange>,
 }
 
 fn order_present(eqs: &[Expr], n: usize) -> (Vec<bool>, Vec<bool>, Vec<BTreeSet<Sym>>) {
@@ -267,58 +272,98 @@ impl Reduced {
             }
         }
 
-        // 1. Elimination of coordinates without velocity or acceleration.
+        // 1–2. Elimination and classification, repeated after every change of coordinates
+        // that lowers a singular leading matrix (module docs, `crate::singular`). Each change
+        // lowers one coordinate's order, so at most 2n rounds happen.
         let mut eliminated: Vec<(usize, Expr)> = Vec::new();
         let mut gone = vec![false; n];
-        loop {
-            let (acc, vel, _) = order_present(&eqs, n);
-            let Some(j) = (0..n).find(|&j| {
-                !gone[j] && !acc[j] && !vel[j] && system.coords[j].kind != CoordKind::Tyre
-            }) else {
-                break;
-            };
-            let q = Sym::Coord(j as u32, 0);
-            let kappa = eqs[j].diff(q);
-            let c = &system.coords[j];
-            if kappa.is_zero() {
-                return Err(SpecError::Unconstrained {
-                    coord: c.name.clone(),
-                    origin: c.origin,
-                });
-            }
-            if kappa.depends_on(q) {
-                return Err(SpecError::NotEliminable {
-                    coord: c.name.clone(),
-                    origin: c.origin,
-                });
-            }
-            let rest = eqs[j].subst(&|s| (*s == q).then(Expr::zero));
-            let sol = rest.div(&kappa).neg();
-            let sub = |e: &Expr| {
-                if e.depends_on(q) {
-                    e.subst(&|s| (*s == q).then(|| sol.clone()))
-                } else {
-                    e.clone()
+        let mut changes: Vec<CoordChange> = Vec::new();
+        let point = GenericPoint::new(&system);
+        let (acc, sets, live, second, first) = loop {
+            loop {
+                let (acc, vel, _) = order_present(&eqs, n);
+                let Some(j) = (0..n).find(|&j| {
+                    !gone[j] && !acc[j] && !vel[j] && system.coords[j].kind != CoordKind::Tyre
+                }) else {
+                    break;
+                };
+                let q = Sym::Coord(j as u32, 0);
+                let kappa = eqs[j].diff(q);
+                let c = &system.coords[j];
+                if kappa.is_zero() {
+                    // After a change of coordinates this is a singular pencil: the group's
+                    // common motion meets no inertia, damping or stiffness.
+                    if let Some(ch) = changes.iter().rev().find(|ch| ch.pivot == j) {
+                        let mut coords = vec![c.name.clone()];
+                        coords.extend(
+                            ch.relative
+                                .iter()
+                                .map(|(i, _)| system.coords[*i].name.clone()),
+                        );
+                        return Err(SpecError::SingularMassMatrix {
+                            coords,
+                            origin: c.origin,
+                        });
+                    }
+                    return Err(SpecError::Unconstrained {
+                        coord: c.name.clone(),
+                        origin: c.origin,
+                    });
                 }
-            };
-            for e in eqs.iter_mut() {
-                *e = sub(e);
+                if kappa.depends_on(q) {
+                    return Err(SpecError::NotEliminable {
+                        coord: c.name.clone(),
+                        origin: c.origin,
+                    });
+                }
+                let rest = eqs[j].subst(&|s| (*s == q).then(Expr::zero));
+                let sol = rest.div(&kappa).neg();
+                let sub = |e: &Expr| {
+                    if e.depends_on(q) {
+                        e.subst(&|s| (*s == q).then(|| sol.clone()))
+                    } else {
+                        e.clone()
+                    }
+                };
+                for e in eqs.iter_mut() {
+                    *e = sub(e);
+                }
+                for (_, s) in eliminated.iter_mut() {
+                    *s = sub(s);
+                }
+                kinetic = sub(&kinetic);
+                potential = sub(&potential);
+                eqs[j] = Expr::zero();
+                gone[j] = true;
+                eliminated.push((j, sol));
             }
-            for (_, s) in eliminated.iter_mut() {
-                *s = sub(s);
-            }
-            kinetic = sub(&kinetic);
-            potential = sub(&potential);
-            eqs[j] = Expr::zero();
-            gone[j] = true;
-            eliminated.push((j, sol));
-        }
 
-        // 2. Classification.
-        let (acc, _vel, sets) = order_present(&eqs, n);
-        let live: Vec<usize> = (0..n).filter(|&j| !gone[j]).collect();
-        let second: Vec<usize> = live.iter().copied().filter(|&j| acc[j]).collect();
-        let first: Vec<usize> = live.iter().copied().filter(|&j| !acc[j]).collect();
+            let (acc, _vel, sets) = order_present(&eqs, n);
+            let live: Vec<usize> = (0..n).filter(|&j| !gone[j]).collect();
+            let second: Vec<usize> = live.iter().copied().filter(|&j| acc[j]).collect();
+            let first: Vec<usize> = live.iter().copied().filter(|&j| !acc[j]).collect();
+            let mut found = find_change(&system, &eqs, &second, 2, &point)?;
+            if found.is_none() {
+                found = find_change(&system, &eqs, &first, 1, &point)?;
+            }
+            let Some((change, row, weights)) = found else {
+                break (acc, sets, live, second, first);
+            };
+            if changes.len() > 2 * n {
+                return Err(SpecError::SingularMassMatrix {
+                    coords: vec![system.coords[change.pivot].name.clone()],
+                    origin: system.coords[change.pivot].origin,
+                });
+            }
+            transform(&mut eqs, &change, row, &weights);
+            for (_, s) in eliminated.iter_mut() {
+                *s = change.apply(s);
+            }
+            kinetic = change.apply(&kinetic);
+            potential = change.apply(&potential);
+            changes.push(change);
+        };
+
         let mut states = Vec::new();
         let mut state_of = vec![[None, None]; n];
         for &j in &second {
@@ -530,6 +575,7 @@ impl Reduced {
             linear: None,
             initial,
             state_of,
+            changes,
         };
         red.linear = red.linear_form();
         Ok(red)

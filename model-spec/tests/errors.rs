@@ -84,11 +84,14 @@ fn tyre_without_speed_is_a_typed_error() {
     );
 }
 
+/// A singular mass matrix with a regular pencil derives: T = ½ m (ȧ + ḃ)², V = ½ k (a² + b²).
+/// By hand: the motion a − b has no inertia and only stiffness, so a = b = s/2 with s = a + b,
+/// and m s̈ + (k/2) s = 0: two states, ω² = k / (2m).
 #[test]
-fn singular_mass_matrix_and_unconstrained_coordinates() {
+fn singular_mass_matrix_with_a_regular_pencil_derives() {
     let mut s = Spec::new("Pair");
     s.param("m", 1.0);
-    s.param("k", 1.0);
+    s.param("k", 3.0);
     s.coords(&["a", "b"]);
     s.add(ElementKind::Mass {
         m: ex("m"),
@@ -102,8 +105,34 @@ fn singular_mass_matrix_and_unconstrained_coordinates() {
         k: ex("k"),
         on: ex("b"),
     });
+    let red = model_spec::derive(&s).unwrap();
+    assert_eq!(red.states.len(), 2);
+    let a = red.state_matrix_at(&[1.0, 3.0]).unwrap();
+    // The 2 × 2 companion form [[0, 1], [−ω², 0]] with ω² = 1.5 (exact rationals: 1e-12).
+    assert!((a[0][0]).abs() < 1e-12 && (a[0][1] - 1.0).abs() < 1e-12);
+    assert!((a[1][0] + 1.5).abs() < 1e-12 && a[1][1].abs() < 1e-12);
+}
+
+/// A singular pencil: a and b are joined only by an inerter and a spring, so their common
+/// motion meets no inertia, damping or stiffness; and a coordinate in no element at all.
+#[test]
+fn singular_pencil_and_unconstrained_coordinates() {
+    let mut s = Spec::new("Floating");
+    s.param("b", 1.0);
+    s.param("k", 1.0);
+    s.coords(&["a", "b2"]);
+    s.add(ElementKind::Inerter {
+        b: ex("b"),
+        on: ex("a - b2"),
+    });
+    s.add(ElementKind::Spring {
+        k: ex("k"),
+        on: ex("a - b2"),
+    });
+    let e = model_spec::derive(&s).unwrap_err();
     assert!(
-        matches!(model_spec::derive(&s), Err(SpecError::SingularMassMatrix { coords, .. }) if coords == ["a", "b"])
+        matches!(&e, SpecError::SingularMassMatrix { coords, .. } if coords == &["a", "b2"]),
+        "{e:?}"
     );
     let mut s = oscillator();
     s.coords(&["z"]);
