@@ -8,6 +8,27 @@
 //! 2. **Classification.** A coordinate whose acceleration appears is second order: two states
 //!    `q` and `d_q`. One whose velocity but not acceleration appears (a massless damped node)
 //!    and a tyre state are first order: one state, named as declared.
+//! 2′. **Singular leading matrices** ([`crate::singular`]). If the mass matrix of the
+//!    second-order coordinates, M = ∂E/∂q̈, is singular with a constant null vector v (a group
+//!    of massless nodes joined to each other only by inerters: v is its common motion), the
+//!    coordinates change to u = q_p (the group's first node p) and q′_i = q_i − v_i u for the
+//!    others, and p's equation becomes wᵀE (w the left null vector), which has no
+//!    acceleration. Then u is one order lower and steps 1–2 run again: u is first order where
+//!    damping reaches it, eliminated where only stiffness does. The same is done for the
+//!    matrix ∂E/∂q̇ of the first-order coordinates (a group joined only by dampers: its common
+//!    motion is eliminated). The loop ends when both are regular (at most 2n changes). Where
+//!    nothing reaches the common motion the pencil det(M s² + C s + K) ≡ 0 is singular: a
+//!    [`SpecError::SingularMassMatrix`] naming the group, at its first coordinate; a null
+//!    space that depends on the parameters is reported the same way. The changes are listed in
+//!    [`Reduced::changes`]; a changed group's pivot state holds its common motion and the
+//!    others' states their motion relative to it. A model with regular matrices is untouched.
+//!
+//!    The state count is then minimal for a device of springs, dampers and inerters between a
+//!    coordinate and the ground — max(deg N, deg D) states for the impedance N(s)/D(s) in
+//!    lowest terms — except for **cyclic motions**: a combination of node positions that no
+//!    equation depends on (a group of nodes joined to each other only by springs and to the
+//!    rest only by dampers or inerters, e.g. the node of `damper(c) + inerter(b)`) keeps its
+//!    state with a zero eigenvalue, and a second one (its velocity) when nothing damps it.
 //! 3. **Solution.** The unknowns z (accelerations of second-order, rates of first-order
 //!    coordinates) enter E linearly — else an error — so E = J z − r with J = ∂E/∂z (the mass
 //!    matrix, extended by the damping of first-order nodes and the tyres' σ) and r = −E|_{z=0}.
