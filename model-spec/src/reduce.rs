@@ -8,7 +8,8 @@
 //! 2. **Classification.** A coordinate whose acceleration appears is second order: two states
 //!    `q` and `d_q`. One whose velocity but not acceleration appears (a massless damped node)
 //!    and a tyre state are first order: one state, named as declared.
-//! 2′. **Singular leading matrices** ([`crate::singular`]). If the mass matrix of the
+//!
+//!    **Singular leading matrices** ([`crate::singular`]). If the mass matrix of the
 //!    second-order coordinates, M = ∂E/∂q̈, is singular with a constant null vector v (a group
 //!    of massless nodes joined to each other only by inerters: v is its common motion), the
 //!    coordinates change to u = q_p (the group's first node p) and q′_i = q_i − v_i u for the

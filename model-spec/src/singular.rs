@@ -86,6 +86,10 @@ fn frac(x: f64) -> f64 {
     ((x + 1.0) * 0.618_033_988_749_895).fract()
 }
 
+/// A change of coordinates, the equation row combined into the pivot's slot, and the
+/// weights w of that combination.
+pub type Lowering = (CoordChange, usize, Vec<(usize, Coef)>);
+
 /// Looks for a singular leading matrix over the coordinates `set` (all of order `order`) and
 /// returns the change of coordinates that lowers it, with the equation row to combine into
 /// and the weights w. `Ok(None)`: the matrix is regular.
@@ -95,7 +99,7 @@ pub fn find_change(
     set: &[usize],
     order: u8,
     point: &GenericPoint,
-) -> Result<Option<(CoordChange, usize, Vec<(usize, Coef)>)>, SpecError> {
+) -> Result<Option<Lowering>, SpecError> {
     if set.is_empty() {
         return Ok(None);
     }

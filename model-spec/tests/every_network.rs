@@ -42,6 +42,7 @@ impl C {
 }
 
 /// Solves (s I − A) x = b by Gaussian elimination with partial pivoting.
+#[allow(clippy::needless_range_loop)]
 fn resolvent(a: &[Vec<f64>], b: &[f64], s: C) -> Vec<C> {
     let n = a.len();
     let mut m: Vec<Vec<C>> = (0..n)
@@ -81,6 +82,7 @@ fn resolvent(a: &[Vec<f64>], b: &[f64], s: C) -> Vec<C> {
     x
 }
 
+#[allow(clippy::needless_range_loop)]
 /// The numeric rank of a matrix (row-scaled elimination, pivots below 1e-9 are zero: the
 /// entries are sums of a few spring constants, so a true pivot is ≳ 1e-3 of its row).
 fn rank(mut m: Vec<Vec<f64>>) -> usize {
@@ -296,8 +298,8 @@ fn every_network_up_to_5_elements_derives_minimally_and_matches_the_impedance_re
         for net in &nets {
             let names = net.parameter_names();
             let spec = fokker(Some((&net.device(), &names)));
-            let red = model_spec::derive(&spec)
-                .unwrap_or_else(|e| panic!("{}: {e}", net.device_text()));
+            let red =
+                model_spec::derive(&spec).unwrap_or_else(|e| panic!("{}: {e}", net.device_text()));
             derived += 1;
             if !red.changes.is_empty() {
                 changed += 1;
