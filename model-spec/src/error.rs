@@ -3,7 +3,7 @@
 //! Every error carries the [`Origin`] of the offending spec item (a name, an element, a
 //! coordinate), so that the `model!` macro can point at the token the user wrote.
 
-use crate::spec::Origin;
+use crate::origin::Origin;
 
 fn hint(suggestions: &[String]) -> String {
     if suggestions.is_empty() {
@@ -89,6 +89,16 @@ pub enum SpecError {
     /// A parameter's default value violates its positivity constraint.
     #[error("parameter `{name}` is declared positive but its default is {value}")]
     DefaultNotPositive {
+        /// The parameter.
+        name: String,
+        /// The default.
+        value: f64,
+        /// Its definition.
+        origin: Origin,
+    },
+    /// A parameter declared `nonnegative` has a negative default.
+    #[error("parameter `{name}` is declared nonnegative but its default is {value}")]
+    DefaultNegative {
         /// The parameter.
         name: String,
         /// The default.
@@ -204,6 +214,7 @@ impl SpecError {
             | NotParametric { origin, .. }
             | NonFiniteDefault { origin, .. }
             | DefaultNotPositive { origin, .. }
+            | DefaultNegative { origin, .. }
             | TyreWithoutSpeed { origin, .. }
             | TyreMissing { origin, .. }
             | Unconstrained { origin, .. }

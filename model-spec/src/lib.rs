@@ -15,21 +15,26 @@
 //! time too ([`reduce::derive`], then [`reduce::Reduced::state_matrix_at`] or
 //! [`reduce::Reduced::rhs_at`]).
 //!
-//! Modules, in pipeline order: [`expr`] (symbolic expressions), [`spec`] (the data model),
-//! [`network`] (series/parallel devices), [`lagrange`] (names, energies, equations),
+//! Modules, in pipeline order: [`origin`] (where an item was written), [`error`] (typed
+//! errors with origins), [`spec_expr`] (expressions as written), [`device`] (network data),
+//! [`spec`] (the data model), [`expr`] (symbolic expressions), [`network`] (series/parallel
+//! devices expanded into elements), [`lagrange`] (names, energies, equations),
 //! [`reduce`] (first-order form), [`cse`] (shared evaluation of many expressions, for code
-//! generation), [`error`] (typed errors with origins), [`runtime`] (types
+//! generation), [`runtime`] (types
 //! generated code uses).
 #![warn(missing_docs)]
 
 pub mod cse;
+pub mod device;
 pub mod error;
 pub mod expr;
 pub mod lagrange;
 pub mod network;
+pub mod origin;
 pub mod reduce;
 pub mod runtime;
 pub mod spec;
+pub mod spec_expr;
 
 pub use error::SpecError;
 pub use reduce::{Reduced, derive};

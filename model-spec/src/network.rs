@@ -13,46 +13,11 @@
 //! The internal nodes are massless unless an inerter touches them; [`crate::reduce`] turns
 //! them into second-order, first-order or algebraically eliminated coordinates.
 
+pub use crate::device::{Device, Network, Terminal};
 use crate::error::SpecError;
-use crate::spec::BinOp;
-use crate::spec::{ElementKind, Origin, SpecExpr};
-
-/// A two-terminal device.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Device {
-    /// A spring of stiffness k.
-    Spring(SpecExpr),
-    /// A damper of coefficient c.
-    Damper(SpecExpr),
-    /// An inerter of inertance b.
-    Inerter(SpecExpr),
-    /// Devices in series (may contain [`Device::Node`] markers between them).
-    Series(Vec<Device>),
-    /// Devices in parallel.
-    Parallel(Vec<Device>),
-    /// Names the junction between its neighbours in a series.
-    Node(String, Origin),
-}
-
-/// One end of a network.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Terminal {
-    /// The fixed ground.
-    Ground,
-    /// A coordinate expression.
-    Expr(SpecExpr),
-}
-
-/// A device between two terminals.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Network {
-    /// The first terminal.
-    pub from: Terminal,
-    /// The second terminal.
-    pub to: Terminal,
-    /// The device.
-    pub device: Device,
-}
+use crate::origin::Origin;
+use crate::spec::ElementKind;
+use crate::spec_expr::{BinOp, SpecExpr};
 
 /// A new coordinate created for an internal node.
 #[derive(Clone, Debug, PartialEq)]

@@ -36,6 +36,22 @@ pub enum ParamError {
         /// Its value.
         value: f64,
     },
+    /// A parameter declared nonnegative is negative.
+    #[error("parameter `{name}` must be nonnegative, got {value}")]
+    Negative {
+        /// The parameter.
+        name: String,
+        /// Its value.
+        value: f64,
+    },
+    /// A parameter vector of the wrong length.
+    #[error("expected {expected} parameter values, got {got}")]
+    Count {
+        /// The number of parameters.
+        expected: usize,
+        /// The number given.
+        got: usize,
+    },
     /// The mass matrix is singular at these parameter values.
     #[error("the mass matrix of {what} is singular at these parameters")]
     Singular {
@@ -103,21 +119,54 @@ pub fn suggest<'a, I: IntoIterator<Item = &'a str>>(name: &str, candidates: I) -
         .collect()
 }
 
+/// The sign constraint of a parameter (`positive`, `nonnegative` or none in the spec).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Bound {
+    /// Any finite value.
+    #[default]
+    Any,
+    /// Strictly positive: value > 0.
+    Positive,
+    /// Zero or positive: value ≥ 0.
+    NonNegative,
+}
+
+impl Bound {
+    /// Whether a finite `value` meets the constraint.
+    pub fn admits(self, value: f64) -> bool {
+        match self {
+            Bound::Any => true,
+            Bound::Positive => value > 0.0,
+            Bound::NonNegative => value >= 0.0,
+        }
+    }
+}
+
 /// Checks one parameter value: finite, and positive if `positive`.
 pub fn check_value(name: &str, value: f64, positive: bool) -> Result<(), ParamError> {
+    check_bounded(
+        name,
+        value,
+        if positive { Bound::Positive } else { Bound::Any },
+    )
+}
+
+/// Checks one parameter value: finite, and within `bound`.
+pub fn check_bounded(name: &str, value: f64, bound: Bound) -> Result<(), ParamError> {
     if !value.is_finite() {
         return Err(ParamError::NonFinite {
             name: name.to_string(),
             value,
         });
     }
-    if positive && value <= 0.0 {
-        return Err(ParamError::NotPositive {
-            name: name.to_string(),
-            value,
-        });
+    if bound.admits(value) {
+        return Ok(());
     }
-    Ok(())
+    let name = name.to_string();
+    Err(match bound {
+        Bound::NonNegative => ParamError::Negative { name, value },
+        _ => ParamError::NotPositive { name, value },
+    })
 }
 
 /// The error for an unknown parameter name, with the nearest names suggested.
@@ -168,5 +217,18 @@ mod tests {
             Err(ParamError::NonFinite { .. })
         ));
         assert!(check_value("e", -1.0, false).is_ok());
+        assert!(check_bounded("c", 0.0, Bound::NonNegative).is_ok());
+        assert!(check_bounded("c", 1e300, Bound::NonNegative).is_ok());
+        assert_eq!(
+            check_bounded("c", -1e-300, Bound::NonNegative),
+            Err(ParamError::Negative {
+                name: "c".into(),
+                value: -1e-300
+            })
+        );
+        assert!(matches!(
+            check_bounded("c", f64::NEG_INFINITY, Bound::NonNegative),
+            Err(ParamError::NonFinite { .. })
+        ));
     }
 }
