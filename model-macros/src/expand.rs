@@ -19,7 +19,8 @@ use model_spec::reduce::StateKind;
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 
-use crate::ast::Model;
+use model_spec::runtime::Bound;
+use model_syntax::Model;
 
 /// Above this many unrolled multiply-adds the linear `rhs` uses a dense product instead.
 const UNROLL_MAX: usize = 1024;
@@ -280,7 +281,11 @@ pub fn expand(model: &Model, red: &Reduced) -> TokenStream {
         doc.push_str(&format!(
             " (default {:?}{})",
             p.default,
-            if p.positive { ", positive" } else { "" }
+            match bound_of(model, p) {
+                Bound::Positive => ", positive",
+                Bound::NonNegative => ", nonnegative",
+                Bound::Any => "",
+            }
         ));
         quote!(#[doc = #doc] pub #f: f64,)
     });
@@ -298,9 +303,9 @@ pub fn expand(model: &Model, red: &Reduced) -> TokenStream {
     let set_arms = base.iter().map(|p| {
         let f = format_ident!("{}", p.name);
         let s = &p.name;
-        let pos = p.positive;
+        let bound = bound_tokens(model, p);
         quote!(#s => {
-            ::model_spec::runtime::check_value(#s, value, #pos)?;
+            ::model_spec::runtime::check_bounded(#s, value, #bound)?;
             self.#f = value;
             ::core::result::Result::Ok(())
         })
@@ -308,8 +313,8 @@ pub fn expand(model: &Model, red: &Reduced) -> TokenStream {
     let checks = base.iter().map(|p| {
         let f = format_ident!("{}", p.name);
         let s = &p.name;
-        let pos = p.positive;
-        quote!(::model_spec::runtime::check_value(#s, self.#f, #pos)?;)
+        let bound = bound_tokens(model, p);
+        quote!(::model_spec::runtime::check_bounded(#s, self.#f, #bound)?;)
     });
     let field_idents: Vec<_> = base.iter().map(|p| format_ident!("{}", p.name)).collect();
     let mut params_doc = format!("Parameters of [`{ident}`], with the spec's defaults.");
@@ -333,10 +338,10 @@ pub fn expand(model: &Model, red: &Reduced) -> TokenStream {
     // only a failure runs the checks one by one, in declaration order, to name the culprit.
     let base_ok = base.iter().map(|p| {
         let f = format_ident!("{}", p.name);
-        if p.positive {
-            quote!(& #f.is_finite() & (#f > 0.0))
-        } else {
-            quote!(& #f.is_finite())
+        match bound_of(model, p) {
+            Bound::Positive => quote!(& #f.is_finite() & (#f > 0.0)),
+            Bound::NonNegative => quote!(& #f.is_finite() & (#f >= 0.0)),
+            Bound::Any => quote!(& #f.is_finite()),
         }
     });
     let derived_lets = derived.iter().map(|d| {
@@ -699,7 +704,7 @@ pub fn expand(model: &Model, red: &Reduced) -> TokenStream {
                 }
             }
 
-            /// Checks every value: finite, and positive where declared so.
+            /// Checks every value: finite, and positive or nonnegative where declared so.
             pub fn validate(&self) -> ::core::result::Result<(), ::model_spec::runtime::ParamError> {
                 #(#checks)*
                 ::core::result::Result::Ok(())
@@ -823,5 +828,23 @@ pub fn expand(model: &Model, red: &Reduced) -> TokenStream {
                 Self::STATE_NAMES
             }
         }
+    }
+}
+
+/// The sign constraint of a base parameter, read from the spec (the resolved parameter
+/// carries only `positive`).
+fn bound_of(m: &Model, p: &model_spec::lagrange::ParamInfo) -> Bound {
+    m.spec
+        .params
+        .iter()
+        .find(|q| q.name == p.name)
+        .map_or(Bound::Any, |q| q.bound())
+}
+
+fn bound_tokens(m: &Model, p: &model_spec::lagrange::ParamInfo) -> TokenStream {
+    match bound_of(m, p) {
+        Bound::Any => quote!(::model_spec::runtime::Bound::Any),
+        Bound::Positive => quote!(::model_spec::runtime::Bound::Positive),
+        Bound::NonNegative => quote!(::model_spec::runtime::Bound::NonNegative),
     }
 }

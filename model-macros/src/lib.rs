@@ -6,19 +6,20 @@
 //! Lagrange-derived equations of motion as compiled Rust. The spec language is documented in
 //! the workspace README ("The spec language").
 //!
-//! Layout (after thiserror's): `ast` parses the input into a `model_spec::Spec` with the
-//! span of every item, `valid` derives and checks it (typed errors become `syn::Error`s at the
-//! offending token), `expand` emits the items with `quote!`. Nothing here is specific to one
-//! model.
+//! Layout (after thiserror's): the crate `model-syntax` parses the input into a
+//! `model_spec::Spec` with the span of every item (`ast`) and checks and derives it (`valid`:
+//! typed errors become `syn::Error`s at the offending token) — the same parser and checks
+//! that read spec files at run time; `expand` here emits the items with `quote!`. Nothing
+//! here is specific to one model.
 //!
 //! The generated code uses fully qualified paths into `::nalgebra`, `::solver` and
 //! `::model_spec::runtime`: the crate invoking `model!` must depend on `nalgebra`, `solver`
 //! and `model-spec`.
 #![warn(missing_docs)]
 
-mod ast;
 mod expand;
-mod valid;
+
+use model_syntax::{ast, valid};
 
 use proc_macro::TokenStream;
 

@@ -1,5 +1,7 @@
-//! The parsed form of a `model!` invocation: a [`model_spec::Spec`] plus the Rust-side
-//! items (attributes, visibility, name) and the span of every item the spec's origins refer to.
+//! The parser: tokens of the spec language into a [`model_spec::Spec`] plus the Rust-side
+//! items (attributes, visibility, name) and the span of every item the spec's origins refer
+//! to. The same code reads the `model!` macro's input and a spec file's text (tokenised by
+//! proc-macro2 outside a macro), so both see one grammar and the same messages.
 
 use model_spec::network::{Device, Network, Terminal};
 use model_spec::spec::{
@@ -17,6 +19,7 @@ mod kw {
     syn::custom_keyword!(coordinates);
     syn::custom_keyword!(initial);
     syn::custom_keyword!(positive);
+    syn::custom_keyword!(nonnegative);
     syn::custom_keyword!(on);
     syn::custom_keyword!(at);
     syn::custom_keyword!(couples);
@@ -41,7 +44,7 @@ pub const ELEMENTS: &[&str] = &[
     "network",
 ];
 
-/// A parsed `model!` input.
+/// A parsed spec: `model!`'s input, or a spec file.
 pub struct Model {
     /// Outer attributes of the model struct (its doc comments).
     pub attrs: Vec<Attribute>,
@@ -66,7 +69,7 @@ impl Cx {
     }
 }
 
-/// Parses the macro input.
+/// Parses the tokens of a spec (the `model!` input, i.e. the part inside its braces).
 pub fn parse(tokens: TokenStream) -> syn::Result<Model> {
     let mut cx = Cx { spans: Vec::new() };
     let (attrs, vis, ident, spec) =
@@ -239,10 +242,23 @@ fn parse_param(input: ParseStream, cx: &mut Cx, spec: &mut Spec) -> syn::Result<
         default = Some(parse_number(input, "the default value of a parameter")?);
     }
     let unit = parse_unit(input)?;
-    let positive = input.peek(kw::positive);
-    if positive {
-        input.parse::<kw::positive>()?;
+    let mut bound: Option<(&str, Span)> = None;
+    while input.peek(kw::positive) || input.peek(kw::nonnegative) {
+        let (word, span) = if input.peek(kw::positive) {
+            ("positive", input.parse::<kw::positive>()?.span)
+        } else {
+            ("nonnegative", input.parse::<kw::nonnegative>()?.span)
+        };
+        if let Some((first, _)) = bound {
+            return Err(syn::Error::new(
+                span,
+                format!("parameter `{name}` is already declared `{first}`"),
+            ));
+        }
+        bound = Some((word, span));
     }
+    let positive = matches!(bound, Some(("positive", _)));
+    let nonnegative = matches!(bound, Some(("nonnegative", _)));
     let description = if input.peek(LitStr) {
         Some(input.parse::<LitStr>()?.value())
     } else {
@@ -250,10 +266,10 @@ fn parse_param(input: ParseStream, cx: &mut Cx, spec: &mut Spec) -> syn::Result<
     };
     match expr {
         Some(expr) => {
-            if positive {
+            if let Some((word, _)) = bound {
                 return Err(syn::Error::new(
                     name.span(),
-                    "a derived parameter cannot carry `positive`",
+                    format!("a derived parameter cannot carry `{word}`"),
                 ));
             }
             spec.derived.push(DerivedParam {
@@ -270,6 +286,7 @@ fn parse_param(input: ParseStream, cx: &mut Cx, spec: &mut Spec) -> syn::Result<
             unit,
             description,
             positive,
+            nonnegative,
             origin,
         }),
     }

@@ -1,20 +1,32 @@
-//! Checks: runs the derivation of model-spec and turns its typed errors into compile errors
-//! at the span of the offending token.
+//! Validation: the checks of a parsed spec and its derivation by model-spec, with every
+//! typed error turned into a located one at the offending token. Both the macro and the
+//! run-time loader call [`derive`], so a mistake gives one message either way.
 
-use model_spec::{Reduced, SpecError};
+use model_spec::{Reduced, Spec, SpecError};
+use proc_macro2::Span;
 
 use crate::ast::Model;
 
-/// Derives the model, or the compile error of its first mistake.
-pub fn check(model: &Model) -> syn::Result<Reduced> {
-    model_spec::derive(&model.spec).map_err(|e| to_syn(model, &e))
+/// Checks the sign constraints of the defaults, then derives the equations of motion.
+pub fn derive(spec: &Spec) -> Result<Reduced, SpecError> {
+    spec.check_defaults()?;
+    model_spec::derive(spec)
 }
 
-fn to_syn(model: &Model, e: &SpecError) -> syn::Error {
-    let span = model
+/// Derives the model, or the compile error of its first mistake at its token.
+pub fn check(model: &Model) -> syn::Result<Reduced> {
+    derive(&model.spec).map_err(|e| to_syn(model, &e))
+}
+
+/// The token a spec error points at: the span of its origin, else the model's name.
+pub fn span_of(model: &Model, e: &SpecError) -> Span {
+    model
         .spans
         .get(e.origin().0 as usize)
         .copied()
-        .unwrap_or_else(|| model.ident.span());
-    syn::Error::new(span, e.to_string())
+        .unwrap_or_else(|| model.ident.span())
+}
+
+fn to_syn(model: &Model, e: &SpecError) -> syn::Error {
+    syn::Error::new(span_of(model, e), e.to_string())
 }
