@@ -97,7 +97,7 @@ pub enum SpecError {
         origin: Origin,
     },
     /// A parameter declared `nonnegative` has a negative default.
-    #[error("parameter `{name}` is declared nonnegative but its default is {value}")]
+    #[error("parameter `{name}` is declared nonnegative but its default is {value:?}")]
     DefaultNegative {
         /// The parameter.
         name: String,

@@ -37,7 +37,7 @@ pub enum ParamError {
         value: f64,
     },
     /// A parameter declared nonnegative is negative.
-    #[error("parameter `{name}` must be nonnegative, got {value}")]
+    #[error("parameter `{name}` must be nonnegative, got {value:?}")]
     Negative {
         /// The parameter.
         name: String,
