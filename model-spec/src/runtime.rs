@@ -147,7 +147,11 @@ pub fn check_value(name: &str, value: f64, positive: bool) -> Result<(), ParamEr
     check_bounded(
         name,
         value,
-        if positive { Bound::Positive } else { Bound::Any },
+        if positive {
+            Bound::Positive
+        } else {
+            Bound::Any
+        },
     )
 }
 

@@ -21,8 +21,8 @@
 
 use crate::device::Network;
 use crate::error::SpecError;
-use crate::runtime::Bound;
 pub use crate::origin::Origin;
+use crate::runtime::Bound;
 pub use crate::spec_expr::{BinOp, Func, SpecExpr, ex};
 
 /// A parameter: a value the user may set.

@@ -74,21 +74,17 @@ fn check_nesting(tokens: &TokenStream, file: &str) -> Result<(), Diagnostic> {
     let mut stack: Vec<(proc_macro2::token_stream::IntoIter, usize)> =
         vec![(tokens.clone().into_iter(), 0)];
     while let Some((mut it, depth)) = stack.pop() {
-        if let Some(t) = it.next() {
-            stack.push((it, depth));
-            if let TokenTree::Group(g) = t {
-                if depth + 1 > MAX_NESTING {
-                    return Err(Diagnostic::Spec {
-                        file: file.to_string(),
-                        location: Location::of(g.span_open()),
-                        cause: Cause::Syntax(format!(
-                            "brackets nest deeper than {MAX_NESTING} levels"
-                        )),
-                    });
-                }
-                stack.push((g.stream().into_iter(), depth + 1));
-            }
+        let Some(t) = it.next() else { continue };
+        stack.push((it, depth));
+        let TokenTree::Group(g) = t else { continue };
+        if depth >= MAX_NESTING {
+            return Err(Diagnostic::Spec {
+                file: file.to_string(),
+                location: Location::of(g.span_open()),
+                cause: Cause::Syntax(format!("brackets nest deeper than {MAX_NESTING} levels")),
+            });
         }
+        stack.push((g.stream().into_iter(), depth + 1));
     }
     Ok(())
 }

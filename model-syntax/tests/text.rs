@@ -61,6 +61,13 @@ fn deep_nesting_is_refused_not_overflowed() {
     let d = parse_spec(&deep).unwrap_err();
     assert!(d.message().contains("nest deeper than 64"), "{d}");
     assert_eq!(d.location().map(|l| l.line), Some(1));
+    // Just inside the limit (the element's parentheses are the only brackets at depth 1..60).
+    let fine = format!(
+        "pub struct Osc; params {{ m = 1.0 }} coordinates {{ x }} mass {}m{} on x;",
+        "(".repeat(60),
+        ")".repeat(60)
+    );
+    assert!(parse_spec(&fine).unwrap().derive().is_ok());
 }
 
 #[test]
@@ -103,6 +110,10 @@ fn nonnegative_bounds_defaults_and_values() {
 #[test]
 fn a_missing_file_is_named() {
     let d = model_syntax::load_file(std::path::Path::new("no/such/file.shimmy")).unwrap_err();
-    assert!(d.to_string().starts_with("no/such/file.shimmy: cannot read"), "{d}");
+    assert!(
+        d.to_string()
+            .starts_with("no/such/file.shimmy: cannot read"),
+        "{d}"
+    );
     assert_eq!(d.location(), None::<Location>);
 }
