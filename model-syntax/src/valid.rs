@@ -1,6 +1,6 @@
 //! Validation: the checks of a parsed spec and its derivation by model-spec, with every
 //! typed error turned into a located one at the offending token. Both the macro and the
-//! run-time loader call [`derive`], so a mistake gives one message either way.
+//! run-time loader call [`derive()`], so a mistake gives one message either way.
 
 use model_spec::{Reduced, Spec, SpecError};
 use proc_macro2::Span;
