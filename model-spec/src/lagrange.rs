@@ -258,6 +258,13 @@ impl System {
                     origin: p.origin,
                 });
             }
+            if p.nonnegative && p.default < 0.0 {
+                return Err(SpecError::DefaultNegative {
+                    name: p.name.clone(),
+                    value: p.default,
+                    origin: p.origin,
+                });
+            }
             declare(
                 &mut names,
                 &p.name,

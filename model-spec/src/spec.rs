@@ -246,21 +246,6 @@ impl Spec {
         self.params.last_mut().unwrap()
     }
 
-    /// Checks the sign constraints that [`crate::derive`] does not: every `nonnegative`
-    /// parameter's default is ≥ 0. Run it before deriving.
-    pub fn check_defaults(&self) -> Result<(), SpecError> {
-        for p in &self.params {
-            if p.nonnegative && p.default < 0.0 {
-                return Err(SpecError::DefaultNegative {
-                    name: p.name.clone(),
-                    value: p.default,
-                    origin: p.origin,
-                });
-            }
-        }
-        Ok(())
-    }
-
     /// Adds a derived parameter `name := text`.
     pub fn derived(&mut self, name: &str, text: &str) -> Result<&mut Self, SpecError> {
         let expr = SpecExpr::parse(text, Origin::default())?;

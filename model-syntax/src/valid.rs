@@ -7,9 +7,8 @@ use proc_macro2::Span;
 
 use crate::ast::Model;
 
-/// Checks the sign constraints of the defaults, then derives the equations of motion.
+/// Derives the equations of motion (model-spec checks the defaults' bounds first).
 pub fn derive(spec: &Spec) -> Result<Reduced, SpecError> {
-    spec.check_defaults()?;
     model_spec::derive(spec)
 }
 
