@@ -15,7 +15,8 @@ use shimmy::device_opt::{self, DeviceOptSettings};
 use shimmy::experiment::Experiment;
 use shimmy::fokker::{Backend, GearBuild};
 use shimmy::gear::{Fokker100Default, Fokker100S1, Fokker100S2};
-use shimmy::hand::{FokkerS1, FokkerS2, GearParams, Layout};
+use shimmy::gear::{GearParams, Layout};
+use shimmy::hand::{FokkerS1, FokkerS2};
 use shimmy::paper::Case;
 use shimmy::study;
 use solver::integrate::{Dp5Settings, Rk4Settings};
@@ -194,5 +195,55 @@ fn optimisation(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, rhs, state_matrix, cost_evaluation, optimisation);
+/// One cost evaluation (set the device values, A, the 0.5 s exact response and its ψ metrics)
+/// through `GearModel`: the run-time-derived gear on the S1/S2 expressions against the
+/// compiled preset, both behind the trait, and the layout path the study's optimiser uses.
+fn runtime_cost(c: &mut Criterion) {
+    use shimmy::gear::model::GearModel;
+    use shimmy::gear::runtime::RuntimeGear;
+    let mut g = c.benchmark_group("runtime_cost");
+    let exp = Experiment::default().resolved(&GearParams::default()).unwrap();
+    for (layout, expr) in [
+        (Layout::S1, "spring(k) | damper(c)"),
+        (Layout::S2, "spring(k) | damper(c) | inerter(b)"),
+    ] {
+        let p = gear(layout);
+        let mut runtime = RuntimeGear::new(expr).unwrap();
+        let mut compiled = shimmy::gear::preset(layout, &p).unwrap();
+        let dev: Vec<(&str, f64)> = [("k", p.k), ("c", p.c), ("b", p.b)]
+            .into_iter()
+            .filter(|(n, _)| runtime.get(n).is_some())
+            .collect();
+        let name = layout.name();
+        g.bench_function(BenchmarkId::new("runtime", name), |b| {
+            b.iter(|| {
+                for (n, v) in &dev {
+                    runtime.set(n, *v).unwrap();
+                }
+                black_box(exp.psi_of(&runtime).unwrap())
+            })
+        });
+        g.bench_function(BenchmarkId::new("compiled", name), |b| {
+            b.iter(|| {
+                for (n, v) in &dev {
+                    compiled.set(n, *v).unwrap();
+                }
+                black_box(exp.psi_of(compiled.as_ref()).unwrap())
+            })
+        });
+        g.bench_function(BenchmarkId::new("layout", name), |b| {
+            b.iter(|| black_box(exp.psi(black_box(&p), layout).unwrap()))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    rhs,
+    state_matrix,
+    cost_evaluation,
+    optimisation,
+    runtime_cost
+);
 criterion_main!(benches);

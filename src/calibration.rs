@@ -1,4 +1,4 @@
-//! Identifying the parameters the paper never prints (MODEL.md, "Unknown parameters").
+//! Identifying the parameters the paper never prints (docs/model.md, "Unknown parameters").
 //!
 //! Fifteen values come from a source that is not available; they are fitted to the paper's
 //! reported numbers by bounded nonlinear least squares: each residual is a reported number's
@@ -9,23 +9,23 @@
 //! so |rᵢ| ≤ 1 means "rounds to the printed value". The targets: ψ_peak and t_settle of the five
 //! reported devices, Λ_max of the default, and ψ_peak of the default device with the wheel
 //! distance halved (t_s* = 0.5 → 0.0145 rad, "3.33 %") and with the trail removed (t_e* = 0 →
-//! 0.0129 rad, "up to 14.0 %"). The unknowns are searched in log coordinates within MODEL.md's
+//! 0.0129 rad, "up to 14.0 %"). The unknowns are searched in log coordinates within docs/model.md's
 //! physical bounds; f_a stays at 1 because (f_a, f_a′, m_f) → (λ f_a, λ f_a′, λ² m_f) leaves
 //! the equations unchanged. The steps are Levenberg–Marquardt steps solved as Clarabel QPs
 //! (`solver::optimise::least_squares`).
 
 use crate::experiment::Experiment;
-use crate::hand::{GearParams, Layout};
+use crate::gear::{GearParams, Layout};
 use crate::paper::{self, Case, Reported};
 use solver::optimise::{
     self, LeastSquaresSettings, OptimError, PatternSearchSettings, PollMode, Residuals, Space,
     Variable,
 };
 
-/// A parameter to identify, with MODEL.md's physical bounds.
+/// A parameter to identify, with docs/model.md's physical bounds.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Unknown {
-    /// Its MODEL.md name.
+    /// Its docs/model.md name.
     pub name: &'static str,
     /// Lower bound.
     pub lower: f64,
@@ -33,7 +33,7 @@ pub struct Unknown {
     pub upper: f64,
 }
 
-/// MODEL.md's fifteen unknowns and their bounds (f_a is among them but held at 1, see the
+/// docs/model.md's fifteen unknowns and their bounds (f_a is among them but held at 1, see the
 /// module docs).
 pub const UNKNOWNS: [Unknown; 15] = [
     Unknown {

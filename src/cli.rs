@@ -43,7 +43,7 @@ pub enum LayoutArg {
 /// Parameter options shared by every subcommand that runs the model.
 #[derive(Debug, Clone, Args)]
 pub struct ParamArgs {
-    /// A TOML or JSON table of parameter values by MODEL.md's names (e.g. `sigma = 0.4`).
+    /// A TOML or JSON table of parameter values by docs/model.md's names (e.g. `sigma = 0.4`).
     #[arg(long, value_name = "FILE")]
     pub params: Option<PathBuf>,
     /// Override one parameter or device value: NAME=VALUE (repeatable; applied after --params).
@@ -79,6 +79,11 @@ pub struct SimulateArgs {
     /// The device layout.
     #[arg(long, value_enum, default_value = "default")]
     pub layout: LayoutArg,
+    /// A device given as an expression of the spec's device grammar, placed between the
+    /// built-in gear's ε node and the ground, e.g. `'spring(k) | damper(c)'`; its parameters
+    /// are the names in it (set them with --set). Replaces --layout.
+    #[arg(long, value_name = "EXPR", conflicts_with = "layout")]
+    pub device: Option<String>,
     /// Parameter options.
     #[command(flatten)]
     pub params: ParamArgs,
@@ -107,9 +112,19 @@ pub enum MethodArg {
 /// `shimmy optimise`.
 #[derive(Debug, Args)]
 pub struct OptimiseArgs {
-    /// The device layout to optimise.
-    #[arg(long, value_enum)]
-    pub layout: LayoutArg,
+    /// The device layout to optimise (or give --device).
+    #[arg(long, value_enum, required_unless_present = "device")]
+    pub layout: Option<LayoutArg>,
+    /// A device given as an expression of the spec's device grammar, placed between the
+    /// built-in gear's ε node and the ground, e.g. `'spring(k) | damper(c)'`; its parameters
+    /// are the names in it (set them with --set). Replaces --layout.
+    #[arg(long, value_name = "EXPR", conflicts_with = "layout")]
+    pub device: Option<String>,
+    /// With --device: vary only this parameter, over LO:HI (repeatable). Default: every
+    /// device parameter, over the range of the element that uses it (spring 1e3:1e8 N m/rad,
+    /// damper 1e2:1e6 N m s/rad, inerter 1:1e4 kg m²), from its --set value or default.
+    #[arg(long = "vary", value_name = "NAME=LO:HI", requires = "device")]
+    pub vary: Vec<String>,
     /// Also restrict the second peak (the paper's †): with no value, to the second peak of the
     /// paper's reported † device on this gear; with a value, to that bound in rad.
     #[arg(long = "second-peak", value_name = "RAD", num_args = 0..=1, default_missing_value = "paper")]
@@ -131,6 +146,11 @@ pub struct StabilityArgs {
     /// The device layout.
     #[arg(long, value_enum, default_value = "default")]
     pub layout: LayoutArg,
+    /// A device given as an expression of the spec's device grammar, placed between the
+    /// built-in gear's ε node and the ground, e.g. `'spring(k) | damper(c)'`; its parameters
+    /// are the names in it (set them with --set). Replaces --layout.
+    #[arg(long, value_name = "EXPR", conflicts_with = "layout")]
+    pub device: Option<String>,
     /// Speed range searched for the critical speed [m/s], as A:B.
     #[arg(long = "speed-range", value_name = "A:B", default_value = "1:150")]
     pub speed_range: String,

@@ -2,14 +2,18 @@
 //!
 //! Every failure is a [`CliError`]: one line for the user, exit code 2 from `main`.
 
+pub use crate::options::{CliError, experiment, gear_params, layout, layout_device};
+
 use crate::calibration::{self, CalibrationSettings};
 use crate::cli::{
-    CalibrateArgs, Command, LayoutArg, MethodArg, OptimiseArgs, ParamArgs, SimulateArgs,
+    CalibrateArgs, Command, MethodArg, OptimiseArgs, ParamArgs, SimulateArgs,
     StabilityArgs,
 };
-use crate::device_opt::{self, Device, DeviceOptSettings};
-use crate::experiment::{BandReference, Experiment};
-use crate::hand::{GearParams, Layout};
+use crate::device_opt::{self, DeviceOptSettings, Vary};
+use crate::experiment::Experiment;
+use crate::gear::model::GearModel;
+use crate::gear::runtime::RuntimeGear;
+use crate::gear::Layout;
 use crate::paper::Case;
 use crate::params_io;
 use crate::study;
@@ -17,18 +21,6 @@ use serde_json::json;
 use solver::integrate::{Dp5Settings, Rk4Settings};
 use solver::metrics::Method;
 use std::io::Write;
-
-/// A user-facing failure: printed as one line, exit code 2.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{0}")]
-pub struct CliError(pub String);
-
-impl CliError {
-    /// The error with `e`'s message.
-    pub fn msg<E: std::fmt::Display>(e: E) -> Self {
-        CliError(e.to_string())
-    }
-}
 
 /// Runs one subcommand, writing its output to `out`.
 pub fn run(command: Command, out: &mut dyn Write) -> Result<(), CliError> {
@@ -39,65 +31,6 @@ pub fn run(command: Command, out: &mut dyn Write) -> Result<(), CliError> {
         Command::Stability(a) => stability(&a, out),
         Command::Calibrate(a) => calibrate(&a, out),
     }
-}
-
-/// The layout a command-line name stands for.
-pub fn layout(arg: LayoutArg) -> Layout {
-    match arg {
-        LayoutArg::Default => Layout::Default,
-        LayoutArg::S1 => Layout::S1,
-        LayoutArg::S2 => Layout::S2,
-    }
-}
-
-/// The device a layout starts with: the default damper for `default` and `s1`, the paper's
-/// S2 device for `s2` (S2 needs an inerter, b > 0).
-pub fn layout_device(layout: Layout) -> Device {
-    match layout {
-        Layout::Default | Layout::S1 => study::paper_device(Case::Default),
-        Layout::S2 => study::paper_device(Case::S2),
-    }
-}
-
-/// Gear parameters from the defaults, the layout's device, `--params FILE` and `--set`s, in
-/// that order.
-pub fn gear_params(args: &ParamArgs, layout: Layout) -> Result<GearParams, CliError> {
-    let mut p = layout_device(layout).fitted_to(&GearParams::default());
-    let known = GearParams::NAMES;
-    let mut values = match &args.params {
-        Some(path) => params_io::load_file(path, &known).map_err(CliError::msg)?,
-        None => Vec::new(),
-    };
-    let sets = params_io::parse_sets(&args.set, &known).map_err(CliError::msg)?;
-    params_io::apply_overrides(&mut values, &sets);
-    for (name, value) in values {
-        // Every name was checked against `known` by params_io.
-        if !p.set(&name, value) {
-            return Err(CliError(format!("unknown parameter '{name}'")));
-        }
-    }
-    p.validate(layout).map_err(CliError::msg)?;
-    Ok(p)
-}
-
-/// The experiment the parameter options ask for.
-pub fn experiment(args: &ParamArgs) -> Result<Experiment, CliError> {
-    let band_reference = match args.band_ref.as_str() {
-        "paper" => BandReference::Paper,
-        "computed" => BandReference::ComputedDefault,
-        other => match other.parse::<f64>() {
-            Ok(v) if v.is_finite() && v > 0.0 => BandReference::Value(v),
-            _ => {
-                return Err(CliError(format!(
-                    "--band-ref '{other}' is neither 'paper', 'computed' nor a positive amplitude in rad"
-                )));
-            }
-        },
-    };
-    Ok(Experiment {
-        band_reference,
-        ..Default::default()
-    })
 }
 
 fn method(arg: MethodArg) -> Method {
@@ -120,6 +53,9 @@ fn write_line(out: &mut dyn Write, line: &str) -> Result<(), CliError> {
 
 /// `shimmy simulate`.
 pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    if let Some(expr) = &a.device {
+        return simulate_device(a, expr, out);
+    }
     let layout = layout(a.layout);
     let p = gear_params(&a.params, layout)?;
     let exp = Experiment {
@@ -197,7 +133,11 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
 
 /// `shimmy optimise`.
 pub fn optimise(a: &OptimiseArgs, out: &mut dyn Write) -> Result<(), CliError> {
-    let layout = layout(a.layout);
+    let layout = match (&a.device, a.layout) {
+        (Some(expr), _) => return optimise_device_expr(a, expr, out),
+        (None, Some(l)) => layout(l),
+        (None, None) => return Err(CliError("give --layout or --device".into())),
+    };
     if layout == Layout::Default {
         return Err(CliError(
             "layout 'default' has fixed device values; optimise 's1' or 's2'".into(),
@@ -324,6 +264,9 @@ pub fn speed_range(text: &str) -> Result<(f64, f64), CliError> {
 
 /// `shimmy stability`.
 pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    if let Some(expr) = &a.device {
+        return stability_device(a, expr, out);
+    }
     let layout = layout(a.layout);
     let gear = gear_params(&a.params, layout)?;
     let range = speed_range(&a.speed_range)?;
@@ -440,4 +383,287 @@ pub fn calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError>
         )?;
     }
     Ok(())
+}
+
+/// The built-in gear with device `expr`, its parameters from the spec's defaults,
+/// `--params FILE` and `--set`s, in that order. Every name must be a parameter of this model.
+pub fn device_model(expr: &str, args: &ParamArgs) -> Result<RuntimeGear, CliError> {
+    let mut m = RuntimeGear::new(expr).map_err(CliError::msg)?;
+    let known = m.param_names();
+    let mut values = match &args.params {
+        Some(path) => params_io::load_file(path, &known).map_err(CliError::msg)?,
+        None => Vec::new(),
+    };
+    let sets = params_io::parse_sets(&args.set, &known).map_err(CliError::msg)?;
+    params_io::apply_overrides(&mut values, &sets);
+    m.set_all(&values).map_err(CliError::msg)?;
+    Ok(m)
+}
+
+/// The device's values by name, as a JSON object.
+fn device_json(m: &RuntimeGear) -> serde_json::Value {
+    let map: serde_json::Map<String, serde_json::Value> = m
+        .device_params()
+        .iter()
+        .map(|n| (n.clone(), json!(m.get(n))))
+        .collect();
+    serde_json::Value::Object(map)
+}
+
+fn device_line(m: &RuntimeGear) -> String {
+    let values: Vec<String> = m
+        .device_params()
+        .iter()
+        .map(|n| format!("{n} = {:.4e}", m.get(n).unwrap_or(f64::NAN)))
+        .collect();
+    format!("device '{}': {}", m.expression(), values.join(", "))
+}
+
+/// `shimmy simulate --device EXPR`.
+fn simulate_device(a: &SimulateArgs, expr: &str, out: &mut dyn Write) -> Result<(), CliError> {
+    let m = device_model(expr, &a.params)?;
+    let exp = Experiment {
+        method: method(a.method),
+        ..experiment(&a.params)?
+    };
+    let metrics = exp.evaluate_of(&m).map_err(CliError::msg)?;
+    let v = m.get("V").unwrap_or(f64::NAN);
+    let scan = study::stability_scan_of(&m, (v * 0.999, v * 1.001)).map_err(CliError::msg)?;
+    if let Some(path) = &a.csv {
+        let h = exp
+            .time_history_of(&m, study::HISTORY_SAMPLES)
+            .map_err(CliError::msg)?;
+        crate::reproduce::write_csv(&h, path)?;
+    }
+    if a.json {
+        return print_json(
+            out,
+            &json!({
+                "layout": "device",
+                "expression": m.expression(),
+                "device": device_json(&m),
+                "k": m.get("k"), "c": m.get("c"), "b": m.get("b"),
+                "psi_peak": metrics.psi_peak,
+                "t_psi_peak": metrics.t_psi_peak,
+                "t_settle": metrics.t_settle,
+                "band": metrics.band,
+                "second_peak": metrics.second_peak,
+                "lambda_max": metrics.lambda_max,
+                "v1_max": metrics.v1_max,
+                "eigenvalues": scan.eigenvalues,
+            }),
+        );
+    }
+    write_line(out, &device_line(&m))?;
+    write_line(
+        out,
+        &format!(
+            "psi_peak    {:.6} rad at {:.4} s",
+            metrics.psi_peak, metrics.t_psi_peak
+        ),
+    )?;
+    write_line(
+        out,
+        &format!(
+            "t_settle    {} (band ±{:.5} rad)",
+            metrics
+                .t_settle
+                .map_or("not settled in the window".into(), |t| format!("{t:.5} s")),
+            metrics.band
+        ),
+    )?;
+    write_line(out, &format!("second peak {:.6} rad", metrics.second_peak))?;
+    write_line(
+        out,
+        &format!("lambda_max  {:.3} %", 100.0 * metrics.lambda_max),
+    )
+}
+
+/// Parses `--vary NAME=LO:HI` against the device's parameters.
+fn parse_vary(text: &str, m: &RuntimeGear) -> Result<Vary, CliError> {
+    let bad = || {
+        CliError(format!(
+            "--vary '{text}' is not NAME=LO:HI with 0 < LO < HI"
+        ))
+    };
+    let (name, range) = text.split_once('=').ok_or_else(bad)?;
+    let name = name.trim();
+    if m.get(name).is_none() {
+        return Err(CliError::msg(crate::gear::model::unknown_param(
+            &m.clone(),
+            name,
+        )));
+    }
+    let (lo, hi) = range.split_once(':').ok_or_else(bad)?;
+    let (lo, hi): (f64, f64) = (
+        lo.trim().parse().map_err(|_| bad())?,
+        hi.trim().parse().map_err(|_| bad())?,
+    );
+    if !(lo > 0.0 && lo < hi && hi.is_finite()) {
+        return Err(bad());
+    }
+    Ok(Vary {
+        name: name.to_string(),
+        lo,
+        hi,
+    })
+}
+
+/// `shimmy optimise --device EXPR`.
+fn optimise_device_expr(a: &OptimiseArgs, expr: &str, out: &mut dyn Write) -> Result<(), CliError> {
+    let m = device_model(expr, &a.params)?;
+    let exp = experiment(&a.params)?;
+    if !(a.t_settle_max.is_finite() && a.t_settle_max > 0.0) {
+        return Err(CliError(format!(
+            "--t-settle-max must be a positive time in s, got {}",
+            a.t_settle_max
+        )));
+    }
+    let bound = match a.second_peak.as_deref() {
+        None => None,
+        Some("paper") => {
+            return Err(CliError(
+                "--second-peak needs a bound in rad with --device (the paper's bound belongs to its layouts)".into(),
+            ));
+        }
+        Some(v) => match v.parse::<f64>() {
+            Ok(x) if x.is_finite() && x > 0.0 => Some(x),
+            _ => {
+                return Err(CliError(format!(
+                    "--second-peak '{v}' is not a positive amplitude in rad"
+                )));
+            }
+        },
+    };
+    let settings = DeviceOptSettings {
+        t_settle_max: a.t_settle_max,
+        second_peak_max: bound,
+        ..Default::default()
+    };
+    let vary = if a.vary.is_empty() {
+        let parsed = crate::gear::device::parse(expr).map_err(CliError::msg)?;
+        m.device_params()
+            .iter()
+            .map(|n| {
+                let element = crate::gear::runtime::element_using(&parsed.device, n)
+                    .unwrap_or_else(|| parsed.device.clone());
+                device_opt::default_vary(n, &element, &settings)
+            })
+            .collect()
+    } else {
+        a.vary
+            .iter()
+            .map(|v| parse_vary(v, &m))
+            .collect::<Result<Vec<_>, _>>()?
+    };
+    let r = device_opt::optimise_model(&m, &vary, &exp, &settings).map_err(CliError::msg)?;
+    let values: serde_json::Map<String, serde_json::Value> = m
+        .device_params()
+        .iter()
+        .map(|n| {
+            let v = r
+                .values
+                .iter()
+                .find(|(name, _)| name == n)
+                .map_or(m.get(n), |(_, v)| Some(*v));
+            (n.clone(), json!(v))
+        })
+        .collect();
+    let value = |n: &str| values.get(n).cloned().unwrap_or(serde_json::Value::Null);
+    if a.json {
+        return print_json(
+            out,
+            &json!({
+                "layout": "device",
+                "expression": expr,
+                "device": values.clone(),
+                "k": value("k"), "c": value("c"), "b": value("b"),
+                "psi_peak": r.metrics.psi_peak,
+                "t_settle": r.metrics.t_settle,
+                "second_peak": r.metrics.second_peak,
+                "second_peak_bound": bound,
+                "t_settle_max": a.t_settle_max,
+                "feasible": r.feasible,
+                "evaluations": r.evaluations,
+                "stages": r.stages.iter().map(|s| json!({
+                    "name": s.name,
+                    "device": s.values.iter().map(|(n, v)| (n.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+                    "psi_peak": s.psi_peak, "max_violation": s.max_violation,
+                    "evaluations": s.evaluations, "status": s.status,
+                })).collect::<Vec<_>>(),
+            }),
+        );
+    }
+    for s in &r.stages {
+        write_line(
+            out,
+            &format!(
+                "{:15} psi_peak {:.6} rad  violation {:.2e}  {:4} evaluations  {}",
+                s.name, s.psi_peak, s.max_violation, s.evaluations, s.status
+            ),
+        )?;
+    }
+    let shown: Vec<String> = r
+        .values
+        .iter()
+        .map(|(n, v)| format!("{n} = {v:.4e}"))
+        .collect();
+    write_line(
+        out,
+        &format!("optimum (device '{expr}'): {}", shown.join(", ")),
+    )?;
+    write_line(
+        out,
+        &format!(
+            "psi_peak {:.6} rad, t_settle {}, second peak {:.6} rad; {}",
+            r.metrics.psi_peak,
+            r.metrics
+                .t_settle
+                .map_or("not settled".into(), |t| format!("{t:.5} s")),
+            r.metrics.second_peak,
+            if r.feasible {
+                "feasible"
+            } else {
+                "INFEASIBLE: no point met the constraints"
+            }
+        ),
+    )
+}
+
+/// `shimmy stability --device EXPR`.
+fn stability_device(a: &StabilityArgs, expr: &str, out: &mut dyn Write) -> Result<(), CliError> {
+    let m = device_model(expr, &a.params)?;
+    let range = speed_range(&a.speed_range)?;
+    let scan = study::stability_scan_of(&m, range).map_err(CliError::msg)?;
+    let v = m.get("V").unwrap_or(f64::NAN);
+    if a.json {
+        return print_json(
+            out,
+            &json!({
+                "layout": "device",
+                "expression": expr,
+                "device": device_json(&m),
+                "speed": v,
+                "eigenvalues": scan.eigenvalues,
+                "modes": scan.modes,
+                "critical_speed": scan.critical_speed,
+                "status": scan.status,
+                "scan": { "speed": scan.speed, "max_real_part": scan.max_real_part, "min_damping_ratio": scan.min_damping_ratio },
+            }),
+        );
+    }
+    write_line(out, &format!("modes at V = {v} m/s (device '{expr}'):"))?;
+    for md in &scan.modes {
+        write_line(
+            out,
+            &format!(
+                "  {:9.3} Hz   damping ratio {:8.4}   Re {:10.3} 1/s",
+                md.frequency_hz, md.damping_ratio, md.real_part
+            ),
+        )?;
+    }
+    write_line(
+        out,
+        &format!("speed range {}..{} m/s: {}", range.0, range.1, scan.status),
+    )
 }

@@ -1,4 +1,4 @@
-//! Optimising the shimmy-suppression device (MODEL.md, "The experiment"):
+//! Optimising the shimmy-suppression device (docs/model.md, "The experiment"):
 //!
 //! minimise ψ_peak(k, c[, b])  subject to  t_settle ≤ t_max  (and, for †, second peak ≤ bound)
 //!
@@ -17,7 +17,7 @@
 //! constraints, re-evaluated.
 
 use crate::experiment::{Experiment, ExperimentError, Metrics};
-use crate::hand::{GearParams, Layout};
+use crate::gear::{GearParams, Layout};
 use crate::paper;
 use solver::optimise::{
     self, NelderMeadSettings, OptimError, PatternSearchSettings, Problem, RefineSettings, Space,
@@ -320,4 +320,228 @@ fn stage(
         evaluations: evaluations + 1,
         status,
     }
+}
+
+/// One device parameter the optimiser varies, in log coordinates over `[lo, hi]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Vary {
+    /// The parameter's name.
+    pub name: String,
+    /// Lower bound (> 0).
+    pub lo: f64,
+    /// Upper bound.
+    pub hi: f64,
+}
+
+/// The default range of a device parameter by the element that uses it: the settings'
+/// `k_bounds` for a spring, `c_bounds` for a damper, `b_bounds` for an inerter.
+pub fn default_vary(
+    name: &str,
+    element: &model_spec::network::Device,
+    settings: &DeviceOptSettings,
+) -> Vary {
+    use model_spec::network::Device as D;
+    let (lo, hi) = match element {
+        D::Spring(_) => settings.k_bounds,
+        D::Damper(_) => settings.c_bounds,
+        _ => settings.b_bounds,
+    };
+    Vary {
+        name: name.to_string(),
+        lo,
+        hi,
+    }
+}
+
+/// What one stage of [`optimise_model`] reached.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NamedStage {
+    /// "pattern search", "nelder-mead" or "refine".
+    pub name: &'static str,
+    /// The values it returned, by parameter name.
+    pub values: Vec<(String, f64)>,
+    /// ψ_peak there [rad].
+    pub psi_peak: f64,
+    /// Largest true relative constraint violation there (0 if strictly feasible).
+    pub max_violation: f64,
+    /// Evaluations the stage used.
+    pub evaluations: usize,
+    /// How the stage ended.
+    pub status: String,
+}
+
+/// The outcome of [`optimise_model`].
+#[derive(Debug, Clone)]
+pub struct NamedOptimum {
+    /// The best values found, by name.
+    pub values: Vec<(String, f64)>,
+    /// Its metrics.
+    pub metrics: Metrics,
+    /// Whether it meets every constraint.
+    pub feasible: bool,
+    /// Each stage in order.
+    pub stages: Vec<NamedStage>,
+    /// Evaluations over all stages.
+    pub evaluations: usize,
+}
+
+struct ModelProblem<'a> {
+    model: Box<dyn crate::gear::model::GearModel>,
+    names: Vec<String>,
+    experiment: &'a Experiment,
+    t_settle_max: f64,
+    second_peak_max: Option<f64>,
+}
+
+impl ModelProblem<'_> {
+    fn true_evaluate(&mut self, x: &[f64], c: &mut [f64]) -> f64 {
+        let psi = self
+            .names
+            .iter()
+            .zip(x)
+            .try_for_each(|(n, v)| self.model.set(n, *v))
+            .map_err(ExperimentError::from)
+            .and_then(|()| self.experiment.psi_of(self.model.as_ref()));
+        match psi {
+            Ok(m) => {
+                let t_settle = m.settling_time().unwrap_or(self.experiment.window);
+                c[0] = (t_settle - self.t_settle_max) / self.t_settle_max;
+                if let Some(bound) = self.second_peak_max {
+                    c[1] = (m.second_peak - bound) / bound;
+                }
+                m.peak / paper::PSI_PEAK_NOMINAL
+            }
+            // A device the model rejects is infeasible, never optimal.
+            Err(_) => {
+                c.iter_mut().for_each(|ci| *ci = f64::INFINITY);
+                f64::INFINITY
+            }
+        }
+    }
+
+    fn stage(
+        &mut self,
+        name: &'static str,
+        x: &[f64],
+        evaluations: usize,
+        status: String,
+    ) -> NamedStage {
+        let mut c = vec![0.0; self.num_constraints()];
+        let f = self.true_evaluate(x, &mut c);
+        NamedStage {
+            name,
+            values: self.names.iter().cloned().zip(x.iter().copied()).collect(),
+            psi_peak: f * paper::PSI_PEAK_NOMINAL,
+            max_violation: optimise::max_violation(&c),
+            evaluations: evaluations + 1,
+            status,
+        }
+    }
+}
+
+impl Problem for ModelProblem<'_> {
+    fn num_constraints(&self) -> usize {
+        1 + usize::from(self.second_peak_max.is_some())
+    }
+
+    fn evaluate(&mut self, x: &[f64], c: &mut [f64]) -> f64 {
+        let f = self.true_evaluate(x, c);
+        c.iter_mut().for_each(|ci| *ci += FEASIBILITY_MARGIN);
+        f
+    }
+}
+
+fn better_named(a: &NamedStage, b: &NamedStage) -> bool {
+    match (a.max_violation <= 0.0, b.max_violation <= 0.0) {
+        (true, true) => a.psi_peak < b.psi_peak,
+        (true, false) => true,
+        (false, true) => false,
+        (false, false) => a.max_violation < b.max_violation,
+    }
+}
+
+/// Optimises the parameters `vary` of any gear model, from their current values (clamped
+/// into their ranges), with the stages and constraints of [`optimise_device`].
+pub fn optimise_model(
+    model: &dyn crate::gear::model::GearModel,
+    vary: &[Vary],
+    experiment: &Experiment,
+    settings: &DeviceOptSettings,
+) -> Result<NamedOptimum, DeviceOptError> {
+    if vary.is_empty() {
+        return Err(DeviceOptError::Setting("no parameter to vary".into()));
+    }
+    let mut vars = Vec::with_capacity(vary.len());
+    let mut x0 = Vec::with_capacity(vary.len());
+    for v in vary {
+        let Some(value) = model.get(&v.name) else {
+            return Err(DeviceOptError::Experiment(ExperimentError::Model(
+                crate::gear::model::unknown_param(model, &v.name),
+            )));
+        };
+        vars.push(Variable::log(&v.name, v.lo, v.hi));
+        x0.push(if value.is_finite() {
+            value.clamp(v.lo, v.hi)
+        } else {
+            v.lo
+        });
+    }
+    let space = Space::new(vars)?;
+    let experiment = &experiment.resolved(&crate::experiment::gear_values(model))?;
+    let mut problem = ModelProblem {
+        model: model.boxed_clone(),
+        names: vary.iter().map(|v| v.name.clone()).collect(),
+        experiment,
+        t_settle_max: settings.t_settle_max,
+        second_peak_max: settings.second_peak_max,
+    };
+    let mut stages = Vec::new();
+    let ps = optimise::pattern_search(&mut problem, &space, &x0, &settings.pattern)?;
+    let mut best_x = ps.x.clone();
+    let mut best = problem.stage(
+        "pattern search",
+        &ps.x,
+        ps.evaluations,
+        format!("{:?}", ps.status),
+    );
+    stages.push(best.clone());
+    if let Some(nm) = &settings.nelder_mead {
+        let r = optimise::nelder_mead(&mut problem, &space, &best_x, nm)?;
+        let s = problem.stage(
+            "nelder-mead",
+            &r.x,
+            r.evaluations,
+            format!("{:?}", r.status),
+        );
+        if better_named(&s, &best) {
+            best = s.clone();
+            best_x = r.x.clone();
+        }
+        stages.push(s);
+    }
+    if let Some(rs) = &settings.refine {
+        let r = optimise::refine(&mut problem, &space, &best_x, rs)?;
+        let s = problem.stage(
+            "refine",
+            &r.x,
+            r.evaluations,
+            format!("{:?} (last QP: {:?})", r.status, r.qp_status),
+        );
+        if better_named(&s, &best) {
+            best = s.clone();
+        }
+        stages.push(s);
+    }
+    let mut fitted = model.boxed_clone();
+    for (n, v) in &best.values {
+        fitted.set(n, *v).map_err(ExperimentError::from)?;
+    }
+    let metrics = experiment.evaluate_of(fitted.as_ref())?;
+    Ok(NamedOptimum {
+        values: best.values.clone(),
+        metrics,
+        feasible: best.max_violation <= 0.0,
+        evaluations: stages.iter().map(|s| s.evaluations).sum(),
+        stages,
+    })
 }

@@ -1,5 +1,5 @@
 //! The paper's experiment on the Fokker 100 gear: α(0) = 0.1 rad, all other states 0; the
-//! torsional response ψ(t) over 0 ≤ t ≤ 0.5 s and its metrics (MODEL.md, "The experiment").
+//! torsional response ψ(t) over 0 ≤ t ≤ 0.5 s and its metrics (docs/model.md, "The experiment").
 //!
 //! - ψ_peak = max |ψ(t)| over the window, t_ψpeak its time;
 //! - t_settle: the time after which |ψ| stays within ±10 % of a reference amplitude (the
@@ -12,7 +12,8 @@
 //! which locate peaks and band crossings by root-finding on the exact solution.
 
 use crate::fokker::{self, Backend};
-use crate::hand::{GearParams, Layout};
+use crate::gear::model::{FixedLinear, GearModel, ModelError, Output, output};
+use crate::gear::{GearParams, Layout};
 use crate::paper;
 use nalgebra::SVector;
 use solver::metrics::{
@@ -71,6 +72,9 @@ pub enum ExperimentError {
     /// The solver rejected the problem.
     #[error("{0}")]
     Solver(#[from] SolverError),
+    /// The model could not be built, set or evaluated.
+    #[error(transparent)]
+    Model(#[from] ModelError),
     /// The band reference is not a positive finite amplitude.
     #[error("band reference must be a positive amplitude in rad, got {0}")]
     BadBandReference(f64),
@@ -192,7 +196,7 @@ impl Experiment {
 #[derive(Debug, Clone, PartialEq)]
 pub struct TimeHistory {
     /// State names, in column order.
-    pub names: Vec<&'static str>,
+    pub names: Vec<String>,
     /// Sample times [s].
     pub t: Vec<f64>,
     /// `states[i][j]`: state j at time t[i].
@@ -236,7 +240,7 @@ impl Experiment {
         )?;
         let rows = traj.sample_uniform(samples);
         Ok(TimeHistory {
-            names: m.state_names().to_vec(),
+            names: m.state_names().iter().map(|s| s.to_string()).collect(),
             t: rows.iter().map(|(t, _)| *t).collect(),
             states: rows
                 .iter()
@@ -244,4 +248,115 @@ impl Experiment {
                 .collect(),
         })
     }
+}
+
+/// The experiment on any [`GearModel`]: the state matrix is fetched once per call and the
+/// solver runs on static sizes (one dispatch on the state count).
+impl Experiment {
+    /// The band's half-width [rad] for `model` (its gear values, for
+    /// [`BandReference::ComputedDefault`]).
+    pub fn band_of(&self, model: &dyn GearModel) -> Result<f64, ExperimentError> {
+        self.band(&gear_values(model))
+    }
+
+    /// The metrics of ψ alone (the optimisers' hot call).
+    pub fn psi_of(&self, model: &dyn GearModel) -> Result<ResponseMetrics, ExperimentError> {
+        let band = self.band_of(model)?;
+        let psi = output(model, "psi")?;
+        Ok(self.run_outputs(model, &[psi], band)?.remove(0))
+    }
+
+    /// Every metric of the response of `model` (ψ, Λ and v₁).
+    pub fn evaluate_of(&self, model: &dyn GearModel) -> Result<Metrics, ExperimentError> {
+        let band = self.band_of(model)?;
+        let outs = [
+            output(model, "psi")?,
+            output(model, "lambda")?,
+            output(model, "v1")?,
+        ];
+        let r = self.run_outputs(model, &outs, band)?;
+        Ok(Metrics {
+            psi_peak: r[0].peak,
+            t_psi_peak: r[0].peak_time,
+            t_settle: r[0].settling_time(),
+            band,
+            second_peak: r[0].second_peak,
+            lambda_max: r[1].peak,
+            v1_max: r[2].peak,
+        })
+    }
+
+    /// The response of `model` sampled at `samples` times over the window (exact propagation).
+    pub fn time_history_of(
+        &self,
+        model: &dyn GearModel,
+        samples: usize,
+    ) -> Result<TimeHistory, ExperimentError> {
+        let names = model.state_names();
+        let x0 = self.initial_of(model)?;
+        crate::with_state_count!(model.state_count(), N => {
+            use solver::DenseOutput;
+            let lin = FixedLinear::<N>::of(model)?;
+            let traj = solver::propagate_exact(
+                &lin.a,
+                &SVector::<f64, N>::from_column_slice(&x0),
+                self.window,
+                &solver::ExactSettings::default(),
+            )?;
+            let rows = traj.sample_uniform(samples);
+            Ok(TimeHistory {
+                names: names.clone(),
+                t: rows.iter().map(|(t, _)| *t).collect(),
+                states: rows.iter().map(|(_, x)| x.iter().copied().collect()).collect(),
+            })
+        })
+    }
+
+    /// The paper's initial state: α(0) = `alpha0`, every other state 0.
+    fn initial_of(&self, model: &dyn GearModel) -> Result<Vec<f64>, ExperimentError> {
+        let names = model.state_names();
+        let alpha = names.iter().position(|n| n == "alpha").ok_or_else(|| {
+            ExperimentError::Params("the model has no state called 'alpha'".into())
+        })?;
+        let mut x0 = vec![0.0; names.len()];
+        x0[alpha] = self.alpha0;
+        Ok(x0)
+    }
+
+    fn run_outputs(
+        &self,
+        model: &dyn GearModel,
+        outputs: &[Output],
+        band: f64,
+    ) -> Result<Vec<ResponseMetrics>, ExperimentError> {
+        let x0 = self.initial_of(model)?;
+        crate::with_state_count!(model.state_count(), N => {
+            let lin = FixedLinear::<N>::of(model)?;
+            let x0 = SVector::<f64, N>::from_column_slice(&x0);
+            outputs
+                .iter()
+                .map(|o| {
+                    let spec = ResponseSpec {
+                        x0,
+                        output: SVector::<f64, N>::from_column_slice(&o.weights),
+                        window: self.window,
+                        band,
+                    };
+                    Ok(metrics::evaluate_response(&lin, &spec, &self.method)?)
+                })
+                .collect()
+        })
+    }
+}
+
+/// The gear values of `model` as [`GearParams`] (names it lacks keep their defaults): what
+/// the computed band reference needs.
+pub fn gear_values(model: &dyn GearModel) -> GearParams {
+    let mut p = GearParams::default();
+    for name in GearParams::NAMES {
+        if let Some(v) = model.get(name) {
+            p.set(name, v);
+        }
+    }
+    p
 }

@@ -10,7 +10,8 @@ use crate::gear::{
     Fokker100Default, Fokker100DefaultParams, Fokker100S1, Fokker100S1Params, Fokker100S2,
     Fokker100S2Params,
 };
-use crate::hand::{FokkerS1, FokkerS2, GearParams, Layout};
+use crate::gear::{GearParams, Layout};
+use crate::hand::{FokkerS1, FokkerS2};
 use solver::StateNames;
 
 /// Which implementation of the model equations runs.
@@ -66,7 +67,7 @@ pub fn build(p: &GearParams, layout: Layout, backend: Backend) -> Result<GearMod
 }
 
 /// The generated parameter struct `$ty` with every field copied from `GearParams` `$p`
-/// (both use MODEL.md's names, so a renamed field is a compile error here).
+/// (both use docs/model.md's names, so a renamed field is a compile error here).
 macro_rules! generated_params {
     ($ty:ident, $p:expr $(, $extra:ident)*) => {
         $ty {

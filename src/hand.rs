@@ -1,4 +1,4 @@
-//! The Fokker 100 main-gear model written by hand from MODEL.md's equations 6–10.
+//! The Fokker 100 main-gear model written by hand from docs/model.md's equations 6–10.
 //!
 //! This is the independent reference the generated models are checked against (to 1e-12) and
 //! benchmarked against. Nothing here is derived: every coefficient is typed from the equations.
@@ -21,336 +21,9 @@
 //! σ α̇ = V (ψ − α) + (f_a + r f_a′) η̇ + r φ̇ + (e − a) ψ̇. The device (eq. 10):
 //! b ε̈ + c ε̇ + k ε = k_ψ (ψ − ε), with b = 0 for the default damper and S1 (ε first-order).
 
+use crate::gear::params::{GearParamError, GearParams, Layout, STATE_NAMES_S1, STATE_NAMES_S2};
 use nalgebra::{DMatrix, Matrix3, SMatrix, SVector, Vector3};
 use solver::{LinearModel, OdeModel, StateNames};
-use std::fmt;
-
-/// The device layouts of the paper.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Layout {
-    /// The default shimmy damper: spring ∥ damper with k = 1.85e5, c = 7.40e3.
-    Default,
-    /// Layout S1: spring ∥ damper (optimised values).
-    S1,
-    /// Layout S2: spring ∥ damper ∥ inerter.
-    S2,
-}
-
-impl Layout {
-    /// All layouts, in the paper's order.
-    pub const ALL: [Layout; 3] = [Layout::Default, Layout::S1, Layout::S2];
-
-    /// The command-line name of the layout.
-    pub fn name(self) -> &'static str {
-        match self {
-            Layout::Default => "default",
-            Layout::S1 => "s1",
-            Layout::S2 => "s2",
-        }
-    }
-
-    /// Whether the device has an inerter (and ε is then a second-order coordinate).
-    pub fn has_inerter(self) -> bool {
-        self == Layout::S2
-    }
-}
-
-impl fmt::Display for Layout {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// State names of the default and S1 layouts (8 states, ε first-order).
-pub const STATE_NAMES_S1: [&str; 8] = [
-    "psi", "eta", "phi", "d_psi", "d_eta", "d_phi", "alpha", "eps",
-];
-/// State names of the S2 layout (9 states, ε second-order).
-pub const STATE_NAMES_S2: [&str; 9] = [
-    "psi", "eta", "phi", "eps", "d_psi", "d_eta", "d_phi", "d_eps", "alpha",
-];
-
-/// The state names of `layout`, in state-vector order.
-pub fn state_names(layout: Layout) -> &'static [&'static str] {
-    match layout {
-        Layout::Default | Layout::S1 => &STATE_NAMES_S1,
-        Layout::S2 => &STATE_NAMES_S2,
-    }
-}
-
-/// Every parameter of MODEL.md, by its MODEL.md name (SI units, angles in rad).
-#[allow(non_snake_case)]
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GearParams {
-    /// Total torsional-yaw moment of inertia I_ψtot [kg m²].
-    pub I_psi_tot: f64,
-    /// Unsprung mass m₁ [kg].
-    pub m1: f64,
-    /// Mechanical trail e [m].
-    pub e: f64,
-    /// Distance between the two wheels s [m].
-    pub s: f64,
-    /// Lateral mode shape at the bottom of the leg f_a [–].
-    pub f_a: f64,
-    /// Slope of the lateral mode shape f_a′ [1/m].
-    pub f_a1: f64,
-    /// Torsional-roll moment of inertia I_φ [kg m²].
-    pub I_phi: f64,
-    /// Modal mass of the hanging gear m_f [kg].
-    pub m_f: f64,
-    /// Polar moment of inertia of wheel, tyre and brake I_yb [kg m²].
-    pub I_yb: f64,
-    /// Loaded tyre radius r [m].
-    pub r: f64,
-    /// Lateral force slope per tyre C_Fα [N/rad].
-    pub C_Fa: f64,
-    /// Aligning moment slope per tyre C_Mα [N m/rad].
-    pub C_Ma: f64,
-    /// Relaxation length σ [m].
-    pub sigma: f64,
-    /// Half contact length a [m].
-    pub a: f64,
-    /// Static vertical load per tyre F_z0 [N].
-    pub F_z0: f64,
-    /// Torsional-yaw damping c_ψ [N m s/rad].
-    pub c_psi: f64,
-    /// Torsional-roll damping c_φ [N m s/rad].
-    pub c_phi: f64,
-    /// Vertical tyre stiffness k_v [N/m].
-    pub k_v: f64,
-    /// Overall torsional-yaw structural stiffness k_ψ [N m/rad].
-    pub k_psi: f64,
-    /// Torsional-roll structural stiffness k_φ [N m/rad].
-    pub k_phi: f64,
-    /// First lateral natural frequency τ₁ as an angular frequency [rad/s] (MODEL.md).
-    pub tau1: f64,
-    /// Relative damping of the lateral mode ζ_n [–].
-    pub zeta_n: f64,
-    /// Forward speed V [m/s].
-    pub V: f64,
-    /// Device spring k [N m/rad].
-    pub k: f64,
-    /// Device damper c [N m s/rad].
-    pub c: f64,
-    /// Device inerter b [kg m²] (S2 only).
-    pub b: f64,
-}
-
-impl Default for GearParams {
-    /// MODEL.md's Table 1, the shipped identified set (`data/identified.json`, see
-    /// PARAMETERS.md) and the default device; b = 0.
-    fn default() -> Self {
-        GearParams {
-            I_psi_tot: 72.2315939306741,
-            m1: 578.9498055237244,
-            e: 0.02874251606728535,
-            s: 0.6428572012080882,
-            f_a: 1.0,
-            f_a1: 1.4591492732145386,
-            I_phi: 47.00753974592669,
-            m_f: 312.0948735740018,
-            I_yb: 11.139723950199873,
-            r: 0.4352122184211337,
-            C_Fa: 2201717.222391141,
-            C_Ma: 11034.458005578434,
-            sigma: 0.3732179389176278,
-            a: 0.15774941111723714,
-            F_z0: 80044.53702872769,
-            c_psi: 1.06e3,
-            c_phi: 540.0,
-            k_v: 8.64e5,
-            k_psi: 6.45e5,
-            k_phi: 2.15e6,
-            tau1: 72.0,
-            zeta_n: 0.05,
-            V: 50.0,
-            k: 1.85e5,
-            c: 7.40e3,
-            b: 0.0,
-        }
-    }
-}
-
-/// A parameter value the hand-written model cannot use.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum HandParamError {
-    /// The value is NaN or infinite.
-    #[error("parameter '{name}' is not finite ({value})")]
-    NotFinite {
-        /// The parameter's name.
-        name: &'static str,
-        /// The offending value.
-        value: f64,
-    },
-    /// The value must be strictly positive.
-    #[error("parameter '{name}' must be positive, got {value}")]
-    NotPositive {
-        /// The parameter's name.
-        name: &'static str,
-        /// The offending value.
-        value: f64,
-    },
-    /// The coupled ψ–η–φ mass matrix is singular.
-    #[error("the psi-eta-phi mass matrix is singular for these parameters")]
-    SingularMass,
-}
-
-impl GearParams {
-    /// MODEL.md's Table 1 with MODEL.md's identified starting point
-    /// (`data/starting-point.json`, a copy of `shared/starting-point.json`) for the unknowns,
-    /// and the default device: the set MODEL.md's reported numbers were computed on.
-    pub fn starting_point() -> Self {
-        let mut p = GearParams::default();
-        let text = include_str!("../data/starting-point.json");
-        // The file ships with the crate and a unit test checks that every value lands; a name
-        // it did not know would be skipped, never mis-assigned.
-        if let Ok(serde_json::Value::Object(map)) = serde_json::from_str::<serde_json::Value>(text)
-        {
-            for (name, value) in map {
-                if let Some(v) = value.as_f64() {
-                    p.set(&name, v);
-                }
-            }
-        }
-        p
-    }
-
-    /// `(name, value)` for every parameter, in MODEL.md's order.
-    pub fn values(&self) -> [(&'static str, f64); 26] {
-        [
-            ("I_psi_tot", self.I_psi_tot),
-            ("m1", self.m1),
-            ("e", self.e),
-            ("s", self.s),
-            ("f_a", self.f_a),
-            ("f_a1", self.f_a1),
-            ("I_phi", self.I_phi),
-            ("m_f", self.m_f),
-            ("I_yb", self.I_yb),
-            ("r", self.r),
-            ("C_Fa", self.C_Fa),
-            ("C_Ma", self.C_Ma),
-            ("sigma", self.sigma),
-            ("a", self.a),
-            ("F_z0", self.F_z0),
-            ("c_psi", self.c_psi),
-            ("c_phi", self.c_phi),
-            ("k_v", self.k_v),
-            ("k_psi", self.k_psi),
-            ("k_phi", self.k_phi),
-            ("tau1", self.tau1),
-            ("zeta_n", self.zeta_n),
-            ("V", self.V),
-            ("k", self.k),
-            ("c", self.c),
-            ("b", self.b),
-        ]
-    }
-
-    /// The names of every parameter, in MODEL.md's order.
-    pub const NAMES: [&'static str; 26] = [
-        "I_psi_tot",
-        "m1",
-        "e",
-        "s",
-        "f_a",
-        "f_a1",
-        "I_phi",
-        "m_f",
-        "I_yb",
-        "r",
-        "C_Fa",
-        "C_Ma",
-        "sigma",
-        "a",
-        "F_z0",
-        "c_psi",
-        "c_phi",
-        "k_v",
-        "k_psi",
-        "k_phi",
-        "tau1",
-        "zeta_n",
-        "V",
-        "k",
-        "c",
-        "b",
-    ];
-
-    /// The value of the parameter called `name`, if there is one.
-    pub fn get(&self, name: &str) -> Option<f64> {
-        self.values()
-            .into_iter()
-            .find(|(n, _)| *n == name)
-            .map(|(_, v)| v)
-    }
-
-    /// Sets the parameter called `name`; returns `false` (and changes nothing) if there is no
-    /// such parameter.
-    pub fn set(&mut self, name: &str, value: f64) -> bool {
-        let slot = match name {
-            "I_psi_tot" => &mut self.I_psi_tot,
-            "m1" => &mut self.m1,
-            "e" => &mut self.e,
-            "s" => &mut self.s,
-            "f_a" => &mut self.f_a,
-            "f_a1" => &mut self.f_a1,
-            "I_phi" => &mut self.I_phi,
-            "m_f" => &mut self.m_f,
-            "I_yb" => &mut self.I_yb,
-            "r" => &mut self.r,
-            "C_Fa" => &mut self.C_Fa,
-            "C_Ma" => &mut self.C_Ma,
-            "sigma" => &mut self.sigma,
-            "a" => &mut self.a,
-            "F_z0" => &mut self.F_z0,
-            "c_psi" => &mut self.c_psi,
-            "c_phi" => &mut self.c_phi,
-            "k_v" => &mut self.k_v,
-            "k_psi" => &mut self.k_psi,
-            "k_phi" => &mut self.k_phi,
-            "tau1" => &mut self.tau1,
-            "zeta_n" => &mut self.zeta_n,
-            "V" => &mut self.V,
-            "k" => &mut self.k,
-            "c" => &mut self.c,
-            "b" => &mut self.b,
-            _ => return false,
-        };
-        *slot = value;
-        true
-    }
-
-    /// Checks what the layout's equations need: every value finite; inertias, masses, σ, V, r
-    /// and F_z0 positive; c positive when ε is first-order (it divides ε̇), b positive for S2.
-    pub fn validate(&self, layout: Layout) -> Result<(), HandParamError> {
-        for (name, value) in self.values() {
-            if !value.is_finite() {
-                return Err(HandParamError::NotFinite { name, value });
-            }
-        }
-        let mut positive = vec![
-            ("I_psi_tot", self.I_psi_tot),
-            ("I_phi", self.I_phi),
-            ("m_f", self.m_f),
-            ("sigma", self.sigma),
-            ("V", self.V),
-            ("r", self.r),
-            ("F_z0", self.F_z0),
-        ];
-        positive.push(if layout.has_inerter() {
-            ("b", self.b)
-        } else {
-            ("c", self.c)
-        });
-        for (name, value) in positive {
-            if value <= 0.0 {
-                return Err(HandParamError::NotPositive { name, value });
-            }
-        }
-        Ok(())
-    }
-}
 
 /// The mechanical matrices of equations 6–8 (see the module docs).
 struct Mechanics {
@@ -412,7 +85,7 @@ fn mechanics(p: &GearParams) -> Mechanics {
 /// The state matrix A of `layout`, states ordered as [`state_names`].
 ///
 /// Returns an error if a parameter is unusable (see [`GearParams::validate`]).
-pub fn state_matrix(p: &GearParams, layout: Layout) -> Result<DMatrix<f64>, HandParamError> {
+pub fn state_matrix(p: &GearParams, layout: Layout) -> Result<DMatrix<f64>, GearParamError> {
     Ok(match layout {
         Layout::Default | Layout::S1 => {
             let m = FokkerS1::new(p)?;
@@ -433,9 +106,9 @@ struct AccelerationRows {
     eps: Vector3<f64>,
 }
 
-fn acceleration_rows(p: &GearParams) -> Result<AccelerationRows, HandParamError> {
+fn acceleration_rows(p: &GearParams) -> Result<AccelerationRows, GearParamError> {
     let mech = mechanics(p);
-    let m_inv = mech.m.try_inverse().ok_or(HandParamError::SingularMass)?;
+    let m_inv = mech.m.try_inverse().ok_or(GearParamError::SingularMass)?;
     Ok(AccelerationRows {
         positions: -m_inv * mech.k,
         velocities: -m_inv * mech.c,
@@ -465,7 +138,7 @@ pub struct FokkerS1 {
 
 impl FokkerS1 {
     /// Builds the model; ε̇ = (k_ψ ψ − (k_ψ + k) ε) / c.
-    pub fn new(p: &GearParams) -> Result<Self, HandParamError> {
+    pub fn new(p: &GearParams) -> Result<Self, GearParamError> {
         p.validate(Layout::S1)?;
         let rows = acceleration_rows(p)?;
         let mut a = SMatrix::<f64, 8, 8>::zeros();
@@ -546,7 +219,7 @@ pub struct FokkerS2 {
 
 impl FokkerS2 {
     /// Builds the model; ε̈ = (k_ψ (ψ − ε) − c ε̇ − k ε) / b.
-    pub fn new(p: &GearParams) -> Result<Self, HandParamError> {
+    pub fn new(p: &GearParams) -> Result<Self, GearParamError> {
         p.validate(Layout::S2)?;
         let rows = acceleration_rows(p)?;
         // States: 0..3 q, 3 ε, 4..7 q̇, 7 ε̇, 8 α.
@@ -649,7 +322,7 @@ mod tests {
         for (name, value) in map {
             assert_eq!(p.get(&name), value.as_f64(), "{name}");
         }
-        // MODEL.md's printed starting point, spot-checked by hand.
+        // docs/model.md's printed starting point, spot-checked by hand.
         assert_eq!(p.I_psi_tot, 72.2315939306741);
         assert_eq!(p.tau1, 72.0);
     }
@@ -662,7 +335,7 @@ mod tests {
         };
         assert_eq!(
             FokkerS1::new(&p).unwrap_err(),
-            HandParamError::NotPositive {
+            GearParamError::NotPositive {
                 name: "sigma",
                 value: 0.0
             }
@@ -673,12 +346,12 @@ mod tests {
         };
         assert!(matches!(
             FokkerS1::new(&p),
-            Err(HandParamError::NotFinite { name: "m1", .. })
+            Err(GearParamError::NotFinite { name: "m1", .. })
         ));
         // S2 needs an inerter: b = 0 would make ε massless with the wrong state count.
         assert!(matches!(
             FokkerS2::new(&GearParams::default()),
-            Err(HandParamError::NotPositive { name: "b", .. })
+            Err(GearParamError::NotPositive { name: "b", .. })
         ));
     }
 }

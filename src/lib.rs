@@ -11,6 +11,7 @@ pub mod experiment;
 pub mod fokker;
 pub mod gear;
 pub mod hand;
+pub mod options;
 pub mod paper;
 pub mod params_io;
 pub mod report;

@@ -1,9 +1,9 @@
-//! The numbers the paper reports, as MODEL.md transcribes them: the regression targets.
+//! The numbers the paper reports, as docs/model.md transcribes them: the regression targets.
 //!
 //! Each number carries the resolution it was printed with, so "within rounding" means
 //! |ours − paper| ≤ ½ · resolution (a value printed as 0.0125 stands for [0.01245, 0.01255]).
 
-use crate::hand::Layout;
+use crate::gear::Layout;
 
 /// A reported number and the resolution of its last printed digit.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -107,7 +107,7 @@ pub struct ReportedCase {
     pub psi_peak: Reported,
     /// t_settle [s].
     pub t_settle: Reported,
-    /// Improvement over the default's 0.015 rad [%], as MODEL.md recomputes it from ψ_peak.
+    /// Improvement over the default's 0.015 rad [%], as docs/model.md recomputes it from ψ_peak.
     pub improvement_percent: f64,
     /// Device spring k [N m/rad].
     pub k: f64,
@@ -117,7 +117,7 @@ pub struct ReportedCase {
     pub b: f64,
 }
 
-/// MODEL.md's "Reported results" table (Tables 2 and 3 of the paper, improvements following
+/// docs/model.md's "Reported results" table (Tables 2 and 3 of the paper, improvements following
 /// the ψ_peak columns).
 pub const REPORTED: [ReportedCase; 5] = [
     ReportedCase {

@@ -3,9 +3,9 @@
 //! plus the geometry sweeps and a stability plot.
 
 use crate::cli::ReproduceArgs;
-use crate::commands::{self, CliError};
+use crate::options::{self, CliError};
 use crate::experiment::TimeHistory;
-use crate::hand::{GearParams, Layout};
+use crate::gear::{GearParams, Layout};
 use crate::paper::{self, Case};
 use crate::report::svg::{ColourMap, HeatMap, LegendPosition, Plot, Scale, Series};
 use crate::report::table::{CaseRow, CaseTable, Comparison, ComparisonTable, Device, Pair};
@@ -19,8 +19,8 @@ use std::time::Instant;
 /// Runs `shimmy reproduce`.
 pub fn run(args: &ReproduceArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let start = Instant::now();
-    let gear = commands::gear_params(&args.params, Layout::Default)?;
-    let exp = commands::experiment(&args.params)?;
+    let gear = options::gear_params(&args.params, Layout::Default)?;
+    let exp = options::experiment(&args.params)?;
     let quiet = args.quiet;
     let mut progress = |what: &str| {
         if !quiet {
@@ -210,7 +210,7 @@ fn write_json(r: &StudyResults, gear: &GearParams, path: &Path) -> Result<(), Cl
 fn to_report(h: &TimeHistory) -> Result<report::TimeHistory, CliError> {
     let mut out = report::TimeHistory::new(h.t.clone()).map_err(CliError::msg)?;
     for (j, name) in h.names.iter().enumerate() {
-        out.push(*name, h.states.iter().map(|row| row[j]).collect())
+        out.push(name.as_str(), h.states.iter().map(|row| row[j]).collect())
             .map_err(CliError::msg)?;
     }
     Ok(out)

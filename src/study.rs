@@ -16,7 +16,8 @@
 use crate::device_opt::{self, Device, DeviceOptSettings, DeviceOptimum};
 use crate::experiment::{Experiment, ExperimentError, Metrics, TimeHistory};
 use crate::fokker::{self, GearBuild};
-use crate::hand::{GearParams, Layout};
+use crate::gear::model::{FixedLinear, GearModel, ModelError};
+use crate::gear::{GearParams, Layout};
 use crate::paper::{self, Case};
 use nalgebra::SMatrix;
 use serde::Serialize;
@@ -181,6 +182,9 @@ pub enum StudyError {
     /// The stability analysis failed.
     #[error("stability: {0}")]
     Stability(String),
+    /// The model could not be built or evaluated.
+    #[error(transparent)]
+    Model(#[from] ModelError),
 }
 
 /// Samples per time history (0.5 s at 1 ms).
@@ -401,14 +405,9 @@ pub fn stability_scan(
     layout: Layout,
     range: (f64, f64),
 ) -> Result<StabilityScan, StudyError> {
-    if !(range.0 > 0.0 && range.0 < range.1 && range.1.is_finite()) {
-        return Err(StudyError::Stability(format!(
-            "speed range {}:{} must be increasing and positive (Ω = V / r needs V > 0)",
-            range.0, range.1
-        )));
-    }
+    check_speed_range(range)?;
     let model =
-        fokker::build(gear, layout, fokker::Backend::Hand).map_err(StudyError::Stability)?;
+        fokker::build(gear, layout, fokker::Backend::Generated).map_err(StudyError::Stability)?;
     crate::with_gear_model!(&model, m => scan_model(m, gear, range))
 }
 
@@ -465,10 +464,47 @@ fn scan_model<const N: usize, M: GearBuild + LinearModel<N>>(
     gear: &GearParams,
     range: (f64, f64),
 ) -> Result<StabilityScan, StudyError> {
-    let err = |e: solver::SolverError| StudyError::Stability(e.to_string());
     let a_at = |v: f64| state_matrix_of::<N, M>(&GearParams { V: v, ..*gear });
+    scan_with(a_at, &m.state_matrix(), range)
+}
+
+/// The stability scan of any gear model over the speed `V` in `range`; the modes and
+/// eigenvalues are those at the model's own speed.
+pub fn stability_scan_of(
+    model: &dyn GearModel,
+    range: (f64, f64),
+) -> Result<StabilityScan, StudyError> {
+    check_speed_range(range)?;
+    if model.get("V").is_none() {
+        return Err(StudyError::Stability(format!(
+            "{} has no speed parameter 'V' to scan",
+            model.name()
+        )));
+    }
+    let err = |e: ModelError| StudyError::Stability(e.to_string());
+    crate::with_state_count!(model.state_count(), N => {
+        let nominal = FixedLinear::<N>::of(model).map_err(err)?.a;
+        let a_at = |v: f64| {
+            let mut m = model.boxed_clone();
+            // A speed the model rejects gives a NaN matrix, which the solver rejects as
+            // non-finite (never used as a result).
+            m.set("V", v)
+                .and_then(|()| FixedLinear::<N>::of(m.as_ref()))
+                .map(|l| l.a)
+                .unwrap_or_else(|_| SMatrix::from_element(f64::NAN))
+        };
+        scan_with(a_at, &nominal, range)
+    })
+}
+
+fn scan_with<const N: usize>(
+    a_at: impl Fn(f64) -> SMatrix<f64, N, N>,
+    nominal: &SMatrix<f64, N, N>,
+    range: (f64, f64),
+) -> Result<StabilityScan, StudyError> {
+    let err = |e: solver::SolverError| StudyError::Stability(e.to_string());
     let search =
-        stability::critical_speed(a_at, range.0, range.1, &CriticalSpeedSettings::default())
+        stability::critical_speed(&a_at, range.0, range.1, &CriticalSpeedSettings::default())
             .map_err(err)?;
     let (critical_speed, status) = match search.status {
         CriticalSpeedStatus::Found {
@@ -501,12 +537,12 @@ fn scan_model<const N: usize, M: GearBuild + LinearModel<N>>(
     for &(v, _) in &search.scan {
         min_damping_ratio.push(stability::min_damping_ratio(&a_at(v)).map_err(err)?);
     }
-    let eigenvalues = stability::eigenvalues(&m.state_matrix())
+    let eigenvalues = stability::eigenvalues(nominal)
         .map_err(err)?
         .iter()
         .map(|z| [z.re, z.im])
         .collect();
-    let modes = stability::modes(&m.state_matrix())
+    let modes = stability::modes(nominal)
         .map_err(err)?
         .iter()
         .map(|md| ModeSummary {
@@ -524,4 +560,15 @@ fn scan_model<const N: usize, M: GearBuild + LinearModel<N>>(
         eigenvalues,
         modes,
     })
+}
+
+fn check_speed_range(range: (f64, f64)) -> Result<(), StudyError> {
+    if range.0 > 0.0 && range.0 < range.1 && range.1.is_finite() {
+        Ok(())
+    } else {
+        Err(StudyError::Stability(format!(
+            "speed range {}:{} must be increasing and positive (Ω = V / r needs V > 0)",
+            range.0, range.1
+        )))
+    }
 }

@@ -2,7 +2,7 @@
 
 use shimmy::calibration::{self, CalibrationSettings, Config, Quantity, Target, UNKNOWNS, Unknown};
 use shimmy::experiment::Experiment;
-use shimmy::hand::GearParams;
+use shimmy::gear::GearParams;
 use shimmy::paper::{Case, Reported};
 
 fn unknown(name: &str) -> Unknown {
@@ -13,7 +13,7 @@ fn unknown(name: &str) -> Unknown {
 fn recovers_a_known_set_from_its_own_synthetic_metrics() {
     let exp = Experiment::default();
     let start = GearParams::default();
-    // The "true" set: three well-determined unknowns (MODEL.md) moved by 5–15 %.
+    // The "true" set: three well-determined unknowns (docs/model.md) moved by 5–15 %.
     let truth = GearParams {
         I_psi_tot: start.I_psi_tot * 1.10,
         sigma: start.sigma * 0.92,
@@ -83,9 +83,9 @@ fn fits_the_paper_no_worse_than_the_starting_point() {
         after <= before,
         "calibration worsened the fit: {before} -> {after}"
     );
-    // MODEL.md reports a best total of 11 for its starting point; ours must be no larger.
+    // docs/model.md reports a best total of 11 for its starting point; ours must be no larger.
     assert!(before <= 11.0 && after <= 11.0);
-    // Every unknown stays within MODEL.md's physical bounds.
+    // Every unknown stays within docs/model.md's physical bounds.
     for u in &CalibrationSettings::default().unknowns {
         let v = c.params.get(u.name).unwrap();
         assert!(

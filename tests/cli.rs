@@ -21,8 +21,8 @@ fn assert_user_error(o: &Output, needle: &str) {
     assert!(!err.contains("panicked"), "panic: {err}");
 }
 
-/// MODEL.md's starting point as a parameter file, so that outputs can be checked against the
-/// numbers MODEL.md prints for it.
+/// docs/model.md's starting point as a parameter file, so that outputs can be checked against the
+/// numbers docs/model.md prints for it.
 fn starting_point() -> String {
     format!("{}/data/starting-point.json", env!("CARGO_MANIFEST_DIR"))
 }
@@ -51,7 +51,7 @@ fn simulate_json_has_the_documented_fields() {
     ] {
         assert!(v.get(key).is_some(), "missing {key}");
     }
-    // MODEL.md's starting point: ψ_peak 0.01468 rad (printed to 4 significant digits).
+    // docs/model.md's starting point: ψ_peak 0.01468 rad (printed to 4 significant digits).
     let psi = v["psi_peak"].as_f64().unwrap();
     assert!((psi - 0.01468).abs() < 0.000005, "psi_peak {psi}");
     let ev = v["eigenvalues"].as_array().unwrap();
@@ -66,7 +66,7 @@ fn set_overrides_a_device_value() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    // The paper's S1 device on the starting point: 0.01251 rad (MODEL.md).
+    // The paper's S1 device on the starting point: 0.01251 rad (docs/model.md).
     let psi = v["psi_peak"].as_f64().unwrap();
     assert!((psi - 0.01251).abs() < 0.000005, "psi_peak {psi}");
 }
@@ -126,7 +126,7 @@ fn params_file_is_applied() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    // The paper's S1† device on the starting point: 0.01311 rad (MODEL.md).
+    // The paper's S1† device on the starting point: 0.01311 rad (docs/model.md).
     assert!((v["psi_peak"].as_f64().unwrap() - 0.01311).abs() < 0.000005);
 }
 

@@ -1,7 +1,8 @@
 //! The solver on the Fokker 100 model: the three methods agree, and the default gear is stable.
 
 use nalgebra::SVector;
-use shimmy::hand::{FokkerS1, FokkerS2, GearParams};
+use shimmy::gear::GearParams;
+use shimmy::hand::{FokkerS1, FokkerS2};
 use solver::integrate::{Dp5Settings, Rk4Settings, integrate_dp5, integrate_rk4};
 use solver::{DenseOutput, ExactSettings, LinearModel, propagate_exact, stability};
 
@@ -64,16 +65,16 @@ fn shipped_gear_is_stable_at_50_m_per_s() {
 
 #[test]
 fn starting_point_gear_is_stable_at_50_m_per_s() {
-    // The paper treats the gear as free of instability; MODEL.md's starting point gives a
+    // The paper treats the gear as free of instability; docs/model.md's starting point gives a
     // largest real part of −9.0 s⁻¹.
     let m = FokkerS1::new(&GearParams::starting_point()).unwrap();
     let ev = stability::eigenvalues(&m.state_matrix()).unwrap();
     assert_eq!(ev.len(), 8);
     let max_re = ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
     assert!(max_re < 0.0, "unstable eigenvalue, max Re = {max_re}");
-    // MODEL.md prints −9.0 (two digits): this pins the model as well as the eigen-solver.
+    // docs/model.md prints −9.0 (two digits): this pins the model as well as the eigen-solver.
     assert!(
         (max_re + 9.0).abs() < 0.05,
-        "max Re λ = {max_re}, MODEL.md says −9.0"
+        "max Re λ = {max_re}, docs/model.md says −9.0"
     );
 }

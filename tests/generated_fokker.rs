@@ -1,14 +1,16 @@
 //! The generated Fokker 100 models against the hand-written reference (`shimmy::hand`, typed
-//! from MODEL.md's equations independently of the spec and the macro).
+//! from docs/model.md's equations independently of the spec and the macro).
 
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use shimmy::gear::params::state_names;
 use shimmy::gear::{
     Fokker100Default, Fokker100DefaultParams, Fokker100S1, Fokker100S1Params, Fokker100S2,
     Fokker100S2Params,
 };
-use shimmy::hand::{self, GearParams, Layout};
+use shimmy::gear::{GearParams, Layout};
+use shimmy::hand;
 use solver::{OdeModel, StateNames};
 
 /// Relative agreement demanded of every entry: both sides evaluate the same closed-form
@@ -62,7 +64,7 @@ fn generated(p: &GearParams, layout: Layout) -> (DMatrix<f64>, &'static [&'stati
 fn compare(p: &GearParams, layout: Layout, what: &str) {
     let (a, names) = generated(p, layout);
     let h = hand::state_matrix(p, layout).unwrap();
-    let hn = hand::state_names(layout);
+    let hn = state_names(layout);
     assert_eq!(names.len(), hn.len(), "{layout}: state count");
     for (i, ni) in names.iter().enumerate() {
         let hi = hn
@@ -167,9 +169,9 @@ fn generated_api_names_states_and_initial_values() {
     let m = Fokker100S1::new(Fokker100S1Params::default()).unwrap();
     assert_eq!(Fokker100S1::N_STATES, 8);
     assert_eq!(Fokker100S2::N_STATES, 9);
-    assert_eq!(Fokker100S1::STATE_NAMES, hand::state_names(Layout::S1));
+    assert_eq!(Fokker100S1::STATE_NAMES, state_names(Layout::S1));
     let x0 = m.initial_state();
-    // MODEL.md's experiment: alpha(0) = 0.1 rad, every other state zero.
+    // docs/model.md's experiment: alpha(0) = 0.1 rad, every other state zero.
     for (i, n) in Fokker100S1::STATE_NAMES.iter().enumerate() {
         assert_eq!(x0[i], if *n == "alpha" { 0.1 } else { 0.0 });
     }
@@ -214,7 +216,7 @@ fn energies_match_model_md() {
         let s = |n: &str| x[m.state_index(n).unwrap()];
         let (psi, eta, phi, eps) = (s("psi"), s("eta"), s("phi"), s("eps"));
         let (dpsi, deta, dphi, deps) = (s("d_psi"), s("d_eta"), s("d_phi"), s("d_eps"));
-        // MODEL.md, "Read as energies".
+        // docs/model.md, "Read as energies".
         let t = 0.5 * p.I_psi_tot * dpsi * dpsi
             + p.m1 * p.e * p.f_a * dpsi * deta
             + 0.5 * p.m_f * deta * deta

@@ -1,4 +1,4 @@
-//! Regression tests against the paper's reported numbers (MODEL.md, "Reported results").
+//! Regression tests against the paper's reported numbers (docs/model.md, "Reported results").
 //!
 //! The gear is the shipped parameter set (`GearParams::default()`, documented in
 //! PARAMETERS.md). Where that set reproduces a reported number within its printed rounding the
@@ -7,7 +7,7 @@
 
 use shimmy::device_opt::{self, Device, DeviceOptSettings};
 use shimmy::experiment::Experiment;
-use shimmy::hand::{GearParams, Layout};
+use shimmy::gear::{GearParams, Layout};
 use shimmy::paper::{self, Case, REPORTED};
 use shimmy::study;
 use solver::optimise::{self, Problem, RefineSettings, Space, Variable};
@@ -225,7 +225,7 @@ fn reducing_the_trail_improves_psi_peak_by_up_to_about_14_percent() {
         );
     }
     // ... and removing it gives the paper's "up to 14.0 %" below 0.015 rad, i.e. 0.0129 rad
-    // within rounding (MODEL.md reads the bound at t_e* = 0). Note that on this gear ψ_peak is
+    // within rounding (docs/model.md reads the bound at t_e* = 0). Note that on this gear ψ_peak is
     // not monotone in e: its minimum lies near t_e* = 0.5 (PARAMETERS.md).
     let removed = peak(0.0);
     assert!(

@@ -10,7 +10,7 @@ use shimmy::params_io::{
     parse_set, parse_sets, parse_str, suggest, unknown_name_message,
 };
 
-/// The parameter names of MODEL.md.
+/// The parameter names of docs/model.md.
 const KNOWN: &[&str] = &[
     "I_psi_tot",
     "m1",

@@ -1,6 +1,6 @@
 //! Comparison tables: cells, differences, missing values and alignment.
 //!
-//! The paper's values are those of MODEL.md's "Reported results"; "ours" are the starting
+//! The paper's values are those of docs/model.md's "Reported results"; "ours" are the starting
 //! point's values quoted there, so every expected difference is worked out by hand here.
 
 use shimmy::report::table::{CaseRow, CaseTable, Comparison, ComparisonTable, Device, Pair};

@@ -1,8 +1,8 @@
-//! The Fokker 100 main landing gear (MODEL.md) as `model!` specs, in three device layouts.
+//! The Fokker 100 main landing gear (docs/model.md) as `model!` specs, in three device layouts.
 //!
-//! Every term of MODEL.md's equations 6–10 comes from one line of the spec below:
+//! Every term of docs/model.md's equations 6–10 comes from one line of the spec below:
 //!
-//! | spec line | energy / force | MODEL.md term |
+//! | spec line | energy / force | docs/model.md term |
 //! |---|---|---|
 //! | `inertia I_psi_tot on psi` | T += ½ I_ψtot ψ̇² | I_ψtot ψ̈ (eq 6) |
 //! | `coupling m1 * e * f_a on psi, eta` | T += m₁ e f_a ψ̇ η̇ | m₁ e f_a η̈ (6), m₁ e f_a ψ̈ (7) |
@@ -20,9 +20,9 @@
 //! `spring(k) | damper(c) | inerter(b)` for [`Fokker100S2`] (the inerter gives ε inertia:
 //! two states `eps`, `d_eps`, 9 in all).
 //!
-//! Defaults: Table 1 of MODEL.md and the shipped identified set (`data/identified.json`,
-//! found by `shimmy calibrate` from MODEL.md's starting point; see PARAMETERS.md). `tau1 = 72.0` is read as an angular frequency
-//! in rad/s although the paper's Table 1 prints "72.0 Hz": MODEL.md ("The reading of τ₁")
+//! Defaults: Table 1 of docs/model.md and the shipped identified set (`data/identified.json`,
+//! found by `shimmy calibrate` from docs/model.md's starting point; see PARAMETERS.md). `tau1 = 72.0` is read as an angular frequency
+//! in rad/s although the paper's Table 1 prints "72.0 Hz": docs/model.md ("The reading of τ₁")
 //! shows that this reading fits the paper's reported results far better; the other reading
 //! is `tau1 = 452.39`. Device defaults: the default damper (k = 1.85e5 N m/rad,
 //! c = 7.40e3 N m s/rad) for [`Fokker100Default`] and [`Fokker100S1`] (S1 is the same
@@ -31,7 +31,11 @@
 //! r, sigma, V and F_z0, and of c (Default, S1: it divides ε̇) or b (S2: the inerter is ε's
 //! only inertia).
 
-/// Writes the Fokker 100 spec with the given device parameters and device network.
+/// Writes the Fokker 100 spec (docs/model.md) with the given device parameters and device
+/// network between ε and the ground: `fokker100! { /// doc  Name, device_params { .. }
+/// device { .. } }` declares `Name` and `NameParams` through `model!`. The invoking crate
+/// needs `model-macros`, `model-spec`, `nalgebra` and `solver` as dependencies.
+#[macro_export]
 macro_rules! fokker100 {
     (
         $(#[doc = $doc:literal])*
@@ -110,7 +114,7 @@ macro_rules! fokker100 {
 
 fokker100! {
     /// The Fokker 100 gear with the default shimmy damper: spring ∥ damper,
-    /// k = 1.85e5 N m/rad, c = 7.40e3 N m s/rad (MODEL.md). 8 states.
+    /// k = 1.85e5 N m/rad, c = 7.40e3 N m s/rad (docs/model.md). 8 states.
     Fokker100Default,
     device_params {
         k = 1.85e5 [N m/rad] "device stiffness",
@@ -140,4 +144,12 @@ fokker100! {
         b = 318.71 [kg m^2] positive "device inertance",
     }
     device { spring(k) | damper(c) | inerter(b) }
+}
+
+// The registry of compile-time topologies: one line per `model!` struct puts it behind
+// `GearModel` (see `crate::gear::model::Compiled`).
+crate::compiled_gear_model! {
+    Fokker100Default, Fokker100DefaultParams;
+    Fokker100S1, Fokker100S1Params;
+    Fokker100S2, Fokker100S2Params;
 }

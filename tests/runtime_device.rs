@@ -1,0 +1,299 @@
+//! The run-time device path: the built-in gear with a device given as text, derived at run
+//! time, behind the same `GearModel` trait as the compiled presets.
+//!
+//! References: the compiled S1/S2 specs (derived by `model!` at compile time) and the
+//! hand-written equations of `shimmy::hand` (typed from docs/model.md), both independent of
+//! the run-time derivation. Tolerance 1e-12 relative to the largest |entry|: the three are
+//! the same arithmetic in different order, so they agree to a few ulps of A's largest
+//! entries (~1e7); 1e-12 leaves three decades of room and still catches any wrong term.
+
+use shimmy::experiment::Experiment;
+use shimmy::gear::model::{Compiled, GearModel};
+use shimmy::gear::runtime::RuntimeGear;
+use shimmy::gear::{Fokker100S1, Fokker100S2, GearParams, Layout, preset};
+use shimmy::hand;
+use std::process::Command;
+
+const S1: &str = "spring(k) | damper(c)";
+const S2: &str = "spring(k) | damper(c) | inerter(b)";
+
+/// max |a − b| / max |a| over entries matched by state name.
+fn matrix_gap(a: &dyn GearModel, b: &dyn GearModel) -> f64 {
+    let (na, nb) = (a.state_names(), b.state_names());
+    assert_eq!(na.len(), nb.len());
+    let (ma, mb) = (a.state_matrix().unwrap(), b.state_matrix().unwrap());
+    let idx = |n: &String| nb.iter().position(|m| m == n).expect("same state names");
+    let scale = ma.amax();
+    let mut gap: f64 = 0.0;
+    for (i, ni) in na.iter().enumerate() {
+        for (j, nj) in na.iter().enumerate() {
+            gap = gap.max((ma[(i, j)] - mb[(idx(ni), idx(nj))]).abs());
+        }
+    }
+    gap / scale
+}
+
+fn runtime(expr: &str, values: &[(&str, f64)]) -> RuntimeGear {
+    let mut m = RuntimeGear::new(expr).unwrap();
+    for (n, v) in values {
+        m.set(n, *v).unwrap();
+    }
+    m
+}
+
+#[test]
+fn s1_and_s2_expressions_match_the_compiled_layouts() {
+    let s1 = runtime(S1, &[("k", 2e5), ("c", 1.1e4), ("V", 73.0)]);
+    let mut c1 = Compiled::<Fokker100S1>::new().unwrap();
+    c1.set_all(&[("k".into(), 2e5), ("c".into(), 1.1e4), ("V".into(), 73.0)])
+        .unwrap();
+    assert!(
+        matrix_gap(&s1, &c1) < 1e-12,
+        "S1 gap {}",
+        matrix_gap(&s1, &c1)
+    );
+
+    let vals = [("k", 7.16e5), ("c", 1.30e4), ("b", 144.85), ("sigma", 0.41)];
+    let s2 = runtime(S2, &vals);
+    let mut c2 = Compiled::<Fokker100S2>::new().unwrap();
+    for (n, v) in vals {
+        c2.set(n, v).unwrap();
+    }
+    assert!(
+        matrix_gap(&s2, &c2) < 1e-12,
+        "S2 gap {}",
+        matrix_gap(&s2, &c2)
+    );
+}
+
+#[test]
+fn s2_expression_matches_the_hand_written_equations() {
+    let p = GearParams {
+        k: 7.16e5,
+        c: 1.30e4,
+        b: 144.85,
+        ..GearParams::default()
+    };
+    let rt = runtime(S2, &[("k", p.k), ("c", p.c), ("b", p.b)]);
+    let h = hand::state_matrix(&p, Layout::S2).unwrap();
+    let names = shimmy::gear::params::state_names(Layout::S2);
+    let a = rt.state_matrix().unwrap();
+    let rn = rt.state_names();
+    let idx = |n: &str| rn.iter().position(|m| m == n).unwrap();
+    let mut gap: f64 = 0.0;
+    for (i, ni) in names.iter().enumerate() {
+        for (j, nj) in names.iter().enumerate() {
+            gap = gap.max((h[(i, j)] - a[(idx(ni), idx(nj))]).abs());
+        }
+    }
+    assert!(gap / h.amax() < 1e-12, "gap {gap}");
+}
+
+#[test]
+fn metrics_equal_the_preset_metrics() {
+    let exp = Experiment::default();
+    for (layout, expr, dev) in [
+        (Layout::S1, S1, vec![("k", 1.68e5), ("c", 1.82e4)]),
+        (
+            Layout::S2,
+            S2,
+            vec![("k", 4.01e6), ("c", 1.71e4), ("b", 459.5)],
+        ),
+    ] {
+        let mut p = GearParams::default();
+        for (n, v) in &dev {
+            p.set(n, *v);
+        }
+        let want = exp.evaluate(&p, layout).unwrap();
+        let via_trait = exp
+            .evaluate_of(preset(layout, &p).unwrap().as_ref())
+            .unwrap();
+        let got = exp.evaluate_of(&runtime(expr, &dev)).unwrap();
+        for (a, b, what) in [
+            (want.psi_peak, got.psi_peak, "psi_peak"),
+            (want.t_settle.unwrap(), got.t_settle.unwrap(), "t_settle"),
+            (want.second_peak, got.second_peak, "second_peak"),
+            (want.lambda_max, got.lambda_max, "lambda_max"),
+            (want.v1_max, got.v1_max, "v1_max"),
+            (want.psi_peak, via_trait.psi_peak, "psi_peak (preset)"),
+        ] {
+            assert!(
+                (a - b).abs() <= 1e-12 * a.abs(),
+                "{layout} {what}: {a} vs {b}"
+            );
+        }
+    }
+}
+
+#[test]
+fn other_devices_derive_and_respond() {
+    // Derivable today: a Maxwell element (ε gets a massless internal node) and a damper ∥
+    // inerter (ε second-order without a spring). Their responses must be finite and the
+    // parameters exactly the names in the expression.
+    for (expr, names) in [
+        ("spring(k) + damper(c)", vec!["k", "c"]),
+        ("damper(c) | inerter(b)", vec!["c", "b"]),
+    ] {
+        let m = RuntimeGear::new(expr).unwrap();
+        assert_eq!(m.device_params(), names.as_slice());
+        let r = Experiment::default().evaluate_of(&m).unwrap();
+        assert!(r.psi_peak.is_finite() && r.psi_peak > 0.0, "{expr}: {r:?}");
+    }
+}
+
+#[test]
+fn bad_devices_and_values_are_named() {
+    let e = RuntimeGear::new("(spring(k) | inerter(b)) + damper(c)").unwrap_err();
+    assert!(e.to_string().contains("does not derive"), "{e}");
+    let e = RuntimeGear::new("spring(k) | valve(c)").unwrap_err();
+    assert!(e.to_string().contains("column 13"), "{e}");
+    let e = RuntimeGear::new("spring(psi)").unwrap_err();
+    assert!(e.to_string().contains("'psi'"), "{e}");
+
+    let mut m = RuntimeGear::new(S1).unwrap();
+    let e = m.set("kk", 1.0).unwrap_err().to_string();
+    assert!(e.contains("kk") && e.contains("`k`"), "{e}");
+    assert!(m.set("c", -1.0).unwrap_err().to_string().contains("`c`"));
+    assert!(
+        m.set("k", f64::NAN)
+            .unwrap_err()
+            .to_string()
+            .contains("`k`")
+    );
+}
+
+#[test]
+fn extreme_magnitudes_give_an_answer_or_a_named_error() {
+    let exp = Experiment::default();
+    for (name, v) in [
+        ("c", 1e300),
+        ("c", 1e-300),
+        ("k", 1e300),
+        ("k", -1e300),
+        ("V", 1e-300),
+    ] {
+        let m = runtime(S1, &[(name, v)]);
+        match exp.evaluate_of(&m) {
+            Ok(r) => assert!(r.psi_peak.is_finite(), "{name}={v}: {r:?}"),
+            Err(e) => assert!(!e.to_string().is_empty(), "{name}={v}"),
+        }
+    }
+}
+
+fn shimmy(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_shimmy"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let o = shimmy(args);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+#[test]
+fn cli_device_equals_layout() {
+    let sets = [
+        "--set", "k=7.16e5", "--set", "c=1.30e4", "--set", "b=144.85",
+    ];
+    for (layout, expr, n) in [("s1", S1, 4), ("s2", S2, 6)] {
+        let mut a = vec!["simulate", "--json", "--layout", layout];
+        a.extend(&sets[..n]);
+        let want = json(&a);
+        let mut d = vec!["simulate", "--json", "--device", expr];
+        d.extend(&sets[..n]);
+        let got = json(&d);
+        assert_eq!(got["expression"], expr);
+        assert_eq!(got["device"]["k"], 7.16e5);
+        for key in [
+            "psi_peak",
+            "t_settle",
+            "second_peak",
+            "lambda_max",
+            "v1_max",
+            "band",
+        ] {
+            let (x, y) = (want[key].as_f64().unwrap(), got[key].as_f64().unwrap());
+            assert!(
+                (x - y).abs() <= 1e-12 * x.abs(),
+                "{layout} {key}: {x} vs {y}"
+            );
+        }
+    }
+    let st = json(&[
+        "stability",
+        "--json",
+        "--device",
+        S1,
+        "--speed-range",
+        "1:150",
+    ]);
+    let sl = json(&[
+        "stability",
+        "--json",
+        "--layout",
+        "s1",
+        "--speed-range",
+        "1:150",
+    ]);
+    assert_eq!(st["status"], sl["status"]);
+}
+
+#[test]
+fn cli_device_optimise_equals_layout_optimise() {
+    let want = json(&["optimise", "--json", "--layout", "s1"]);
+    let got = json(&["optimise", "--json", "--device", S1]);
+    assert_eq!(got["feasible"], true);
+    // Same start, bounds and variables, and evaluations equal to ~1e-16: the optimisers take
+    // the same path; 1e-12 allows the last digits of their arithmetic to differ.
+    for key in ["k", "c", "psi_peak", "t_settle", "second_peak"] {
+        let (x, y) = (want[key].as_f64().unwrap(), got[key].as_f64().unwrap());
+        assert!((x - y).abs() <= 1e-12 * x.abs(), "{key}: {x} vs {y}");
+    }
+    let part = json(&["optimise", "--json", "--device", S1, "--vary", "c=1e3:1e5"]);
+    assert_eq!(part["device"]["k"], 1.85e5, "k is not varied");
+}
+
+#[test]
+fn cli_errors_are_one_line_naming_the_item() {
+    for (args, needle) in [
+        (
+            vec!["simulate", "--layout", "s1", "--set", "b=-5"],
+            "'b' is not used",
+        ),
+        (
+            vec!["simulate", "--device", S1, "--set", "b=1"],
+            "unknown parameter 'b'",
+        ),
+        (
+            vec![
+                "simulate",
+                "--device",
+                "(spring(k) | inerter(b)) + damper(c)",
+            ],
+            "does not derive",
+        ),
+        (
+            vec!["optimise", "--device", S1, "--vary", "q=1:2"],
+            "unknown parameter `q`",
+        ),
+        (
+            vec!["optimise", "--device", S1, "--vary", "c=5:1"],
+            "--vary 'c=5:1'",
+        ),
+    ] {
+        let o = shimmy(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(
+            err.contains(needle) && err.lines().count() == 1,
+            "{args:?}: {err}"
+        );
+    }
+}
