@@ -202,7 +202,9 @@ fn runtime_cost(c: &mut Criterion) {
     use shimmy::gear::model::GearModel;
     use shimmy::gear::runtime::RuntimeGear;
     let mut g = c.benchmark_group("runtime_cost");
-    let exp = Experiment::default().resolved(&GearParams::default()).unwrap();
+    let exp = Experiment::default()
+        .resolved(&GearParams::default())
+        .unwrap();
     for (layout, expr) in [
         (Layout::S1, "spring(k) | damper(c)"),
         (Layout::S2, "spring(k) | damper(c) | inerter(b)"),

@@ -6,14 +6,13 @@ pub use crate::options::{CliError, experiment, gear_params, layout, layout_devic
 
 use crate::calibration::{self, CalibrationSettings};
 use crate::cli::{
-    CalibrateArgs, Command, MethodArg, OptimiseArgs, ParamArgs, SimulateArgs,
-    StabilityArgs,
+    CalibrateArgs, Command, MethodArg, OptimiseArgs, ParamArgs, SimulateArgs, StabilityArgs,
 };
 use crate::device_opt::{self, DeviceOptSettings, Vary};
 use crate::experiment::Experiment;
+use crate::gear::Layout;
 use crate::gear::model::GearModel;
 use crate::gear::runtime::RuntimeGear;
-use crate::gear::Layout;
 use crate::paper::Case;
 use crate::params_io;
 use crate::study;
@@ -489,10 +488,7 @@ fn parse_vary(text: &str, m: &RuntimeGear) -> Result<Vary, CliError> {
     let (name, range) = text.split_once('=').ok_or_else(bad)?;
     let name = name.trim();
     if m.get(name).is_none() {
-        return Err(CliError::msg(crate::gear::model::unknown_param(
-            &m.clone(),
-            name,
-        )));
+        return Err(CliError::msg(crate::gear::model::unknown_param(m, name)));
     }
     let (lo, hi) = range.split_once(':').ok_or_else(bad)?;
     let (lo, hi): (f64, f64) = (

@@ -85,4 +85,3 @@ pub fn experiment(args: &ParamArgs) -> Result<Experiment, CliError> {
         ..Default::default()
     })
 }
-

@@ -3,9 +3,9 @@
 //! plus the geometry sweeps and a stability plot.
 
 use crate::cli::ReproduceArgs;
-use crate::options::{self, CliError};
 use crate::experiment::TimeHistory;
 use crate::gear::{GearParams, Layout};
+use crate::options::{self, CliError};
 use crate::paper::{self, Case};
 use crate::report::svg::{ColourMap, HeatMap, LegendPosition, Plot, Scale, Series};
 use crate::report::table::{CaseRow, CaseTable, Comparison, ComparisonTable, Device, Pair};
