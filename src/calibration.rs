@@ -116,13 +116,13 @@ pub const UNKNOWNS: [Unknown; 15] = [
 /// What a target measures.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Quantity {
-    /// ψ_peak [rad].
+    /// ψ_peak (rad).
     PsiPeak,
-    /// t_settle [s] (the window's end if the response does not settle).
+    /// t_settle (s) (the window's end if the response does not settle).
     TSettle,
-    /// Λ_max [fraction].
+    /// Λ_max (fraction).
     LambdaMax,
-    /// The second peak [rad].
+    /// The second peak (rad).
     SecondPeak,
 }
 

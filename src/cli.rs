@@ -129,7 +129,7 @@ pub struct OptimiseArgs {
     /// paper's reported † device on this gear; with a value, to that bound in rad.
     #[arg(long = "second-peak", value_name = "RAD", num_args = 0..=1, default_missing_value = "paper")]
     pub second_peak: Option<String>,
-    /// Settling-time limit [s].
+    /// Settling-time limit (s).
     #[arg(long = "t-settle-max", value_name = "S", default_value_t = crate::paper::T_SETTLE_MAX)]
     pub t_settle_max: f64,
     /// Parameter options.
@@ -151,7 +151,7 @@ pub struct StabilityArgs {
     /// are the names in it (set them with --set). Replaces --layout.
     #[arg(long, value_name = "EXPR", conflicts_with = "layout")]
     pub device: Option<String>,
-    /// Speed range searched for the critical speed [m/s], as A:B.
+    /// Speed range searched for the critical speed (m/s), as A:B.
     #[arg(long = "speed-range", value_name = "A:B", default_value = "1:150")]
     pub speed_range: String,
     /// Parameter options.

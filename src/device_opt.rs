@@ -28,7 +28,7 @@ use solver::optimise::{
 /// constraint tolerance of 1e-6 (2e-6 relative is 0.2 µs on t_settle).
 pub const FEASIBILITY_MARGIN: f64 = 2e-6;
 
-/// Device values k [N m/rad], c [N m s/rad], b [kg m²] (b is 0 and unused without an inerter).
+/// Device values k (N m/rad), c (N m s/rad), b (kg m²) (b is 0 and unused without an inerter).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Device {
     /// Spring.
@@ -63,9 +63,9 @@ impl Device {
 /// Settings of a device optimisation; [`DeviceOptSettings::default`] is the paper's problem.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DeviceOptSettings {
-    /// Settling-time limit [s]; default 0.110 s.
+    /// Settling-time limit (s); default 0.110 s.
     pub t_settle_max: f64,
-    /// Second-peak bound [rad] for the † problems; default none.
+    /// Second-peak bound (rad) for the † problems; default none.
     pub second_peak_max: Option<f64>,
     /// Bounds of k; default [1e3, 1e8] N m/rad.
     pub k_bounds: (f64, f64),
@@ -108,7 +108,7 @@ pub struct Stage {
     pub x: Vec<f64>,
     /// The device it returned.
     pub device: Device,
-    /// ψ_peak there [rad].
+    /// ψ_peak there (rad).
     pub psi_peak: f64,
     /// Largest true relative constraint violation there (0 if strictly feasible).
     pub max_violation: f64,
@@ -360,7 +360,7 @@ pub struct NamedStage {
     pub name: &'static str,
     /// The values it returned, by parameter name.
     pub values: Vec<(String, f64)>,
-    /// ψ_peak there [rad].
+    /// ψ_peak there (rad).
     pub psi_peak: f64,
     /// Largest true relative constraint violation there (0 if strictly feasible).
     pub max_violation: f64,

@@ -82,7 +82,7 @@ fn mechanics(p: &GearParams) -> Mechanics {
     }
 }
 
-/// The state matrix A of `layout`, states ordered as [`state_names`].
+/// The state matrix A of `layout`, states ordered as [`state_names`](crate::gear::params::state_names).
 ///
 /// Returns an error if a parameter is unusable (see [`GearParams::validate`]).
 pub fn state_matrix(p: &GearParams, layout: Layout) -> Result<DMatrix<f64>, GearParamError> {

@@ -103,17 +103,17 @@ impl Case {
 pub struct ReportedCase {
     /// Which case.
     pub case: Case,
-    /// ψ_peak [rad].
+    /// ψ_peak (rad).
     pub psi_peak: Reported,
-    /// t_settle [s].
+    /// t_settle (s).
     pub t_settle: Reported,
-    /// Improvement over the default's 0.015 rad [%], as docs/model.md recomputes it from ψ_peak.
+    /// Improvement over the default's 0.015 rad (%), as docs/model.md recomputes it from ψ_peak.
     pub improvement_percent: f64,
-    /// Device spring k [N m/rad].
+    /// Device spring k (N m/rad).
     pub k: f64,
-    /// Device damper c [N m s/rad].
+    /// Device damper c (N m s/rad).
     pub c: f64,
-    /// Device inerter b [kg m²] (0 for spring ∥ damper layouts).
+    /// Device inerter b (kg m²) (0 for spring ∥ damper layouts).
     pub b: f64,
 }
 

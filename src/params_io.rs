@@ -11,7 +11,7 @@
 //! { "sigma": 0.3732, "C_Fa": 2.203e6 }
 //! ```
 //!
-//! If the top level holds a table named `params` (`[params]` in TOML, `"params": {…}` in JSON),
+//! If the top level holds a table named `params` (`(params)` in TOML, `"params": {…}` in JSON),
 //! only that table is read and the other top-level keys are ignored, so a file written by a
 //! calibration can carry its provenance and residuals beside the values; a known parameter name
 //! among those other keys is an error rather than silently ignored.
@@ -635,7 +635,7 @@ fn toml_entries(file: &SourceText<'_>) -> Result<Entries, ParamsError> {
 }
 
 /// The TOML parser reports a duplicate key as a syntax error at the second occurrence; turn it
-/// into [`ParamsError::Duplicate`] with both positions when the key is a top-level or `[params]`
+/// into [`ParamsError::Duplicate`] with both positions when the key is a top-level or `(params)`
 /// name (the recovered parse keeps the first occurrence).
 fn toml_duplicate(
     file: &SourceText<'_>,

@@ -31,27 +31,27 @@ pub struct CaseResult {
     pub key: &'static str,
     /// The paper's label.
     pub label: &'static str,
-    /// Our ψ_peak [rad].
+    /// Our ψ_peak (rad).
     pub psi_peak: f64,
-    /// Its time [s].
+    /// Its time (s).
     pub t_psi_peak: f64,
-    /// Our t_settle [s] (null if not settled in the window).
+    /// Our t_settle (s) (null if not settled in the window).
     pub t_settle: Option<f64>,
-    /// Our second peak [rad].
+    /// Our second peak (rad).
     pub second_peak: f64,
-    /// Our Λ_max [fraction].
+    /// Our Λ_max (fraction).
     pub lambda_max: f64,
-    /// Our improvement over our default's ψ_peak [%].
+    /// Our improvement over our default's ψ_peak (%).
     pub improvement_percent: f64,
-    /// Our device spring [N m/rad].
+    /// Our device spring (N m/rad).
     pub k: f64,
-    /// Our device damper [N m s/rad].
+    /// Our device damper (N m s/rad).
     pub c: f64,
-    /// Our device inerter [kg m²].
+    /// Our device inerter (kg m²).
     pub b: f64,
     /// Whether our device meets the case's constraints.
     pub feasible: bool,
-    /// The second-peak bound used (for † cases) [rad].
+    /// The second-peak bound used (for † cases) (rad).
     pub second_peak_bound: Option<f64>,
     /// Evaluations the optimisation used (0 for the default).
     pub evaluations: usize,
@@ -66,11 +66,11 @@ pub struct CaseResult {
 /// The paper's row.
 #[derive(Debug, Clone, Serialize)]
 pub struct PaperCase {
-    /// ψ_peak [rad].
+    /// ψ_peak (rad).
     pub psi_peak: f64,
-    /// t_settle [s].
+    /// t_settle (s).
     pub t_settle: f64,
-    /// Improvement [%].
+    /// Improvement (%).
     pub improvement_percent: f64,
     /// Device spring.
     pub k: f64,
@@ -83,11 +83,11 @@ pub struct PaperCase {
 /// A device's metrics on our gear.
 #[derive(Debug, Clone, Serialize)]
 pub struct Evaluated {
-    /// ψ_peak [rad].
+    /// ψ_peak (rad).
     pub psi_peak: f64,
-    /// t_settle [s].
+    /// t_settle (s).
     pub t_settle: Option<f64>,
-    /// Second peak [rad].
+    /// Second peak (rad).
     pub second_peak: f64,
 }
 
@@ -98,24 +98,24 @@ pub struct Sweep {
     pub parameter: &'static str,
     /// The scale factors t*.
     pub scale: Vec<f64>,
-    /// ψ_peak at each [rad].
+    /// ψ_peak at each (rad).
     pub psi_peak: Vec<f64>,
-    /// t_settle at each [s].
+    /// t_settle at each (s).
     pub t_settle: Vec<Option<f64>>,
-    /// Improvement over t* = 1 [%].
+    /// Improvement over t* = 1 (%).
     pub improvement_percent: Vec<f64>,
 }
 
 /// The least-damped mode against speed.
 #[derive(Debug, Clone, Serialize)]
 pub struct StabilityScan {
-    /// Speeds [m/s].
+    /// Speeds (m/s).
     pub speed: Vec<f64>,
-    /// max Re λ at each [1/s].
+    /// max Re λ at each (1/s).
     pub max_real_part: Vec<f64>,
     /// Minimum damping ratio at each.
     pub min_damping_ratio: Vec<f64>,
-    /// The critical speed in the range [m/s], if max Re λ crosses 0 there.
+    /// The critical speed in the range (m/s), if max Re λ crosses 0 there.
     pub critical_speed: Option<f64>,
     /// What the search found, in words.
     pub status: String,
@@ -129,22 +129,22 @@ pub struct StabilityScan {
 /// One mode of the state matrix, from `solver::stability::modes`.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct ModeSummary {
-    /// Damped frequency [Hz].
+    /// Damped frequency (Hz).
     pub frequency_hz: f64,
     /// Damping ratio ζ = −Re λ / |λ|.
     pub damping_ratio: f64,
-    /// Re λ [1/s].
+    /// Re λ (1/s).
     pub real_part: f64,
 }
 
 /// max Re λ of the default layout over speed × device damping c.
 #[derive(Debug, Clone, Serialize)]
 pub struct StabilityMapData {
-    /// Speeds V [m/s] (columns).
+    /// Speeds V (m/s) (columns).
     pub speed: Vec<f64>,
-    /// Device damping c [N m s/rad] (rows).
+    /// Device damping c (N m s/rad) (rows).
     pub c: Vec<f64>,
-    /// max Re λ [1/s] at (c[i], speed[j]), row-major at i · speed.len() + j.
+    /// max Re λ (1/s) at (c(i), speed(j)), row-major at i · speed.len() + j.
     pub max_real_part: Vec<f64>,
 }
 
@@ -157,13 +157,13 @@ pub struct StudyResults {
     pub sweep_s: Sweep,
     /// t_e* sweep.
     pub sweep_e: Sweep,
-    /// ψ_peak with the trail removed (t_e* = 0) [rad].
+    /// ψ_peak with the trail removed (t_e* = 0) (rad).
     pub psi_peak_e_removed: f64,
     /// Stability of the default system over speed.
     pub stability: StabilityScan,
     /// Stability of the default layout over speed × device damping.
     pub stability_map: StabilityMapData,
-    /// The settling band half-width used [rad].
+    /// The settling band half-width used (rad).
     pub band: f64,
     /// Time histories for the figures, by name (`psi_default`, ..., `ts_0.5`, ...).
     #[serde(skip)]

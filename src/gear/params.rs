@@ -60,57 +60,57 @@ pub fn state_names(layout: Layout) -> &'static [&'static str] {
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GearParams {
-    /// Total torsional-yaw moment of inertia I_ψtot [kg m²].
+    /// Total torsional-yaw moment of inertia I_ψtot (kg m²).
     pub I_psi_tot: f64,
-    /// Unsprung mass m₁ [kg].
+    /// Unsprung mass m₁ (kg).
     pub m1: f64,
-    /// Mechanical trail e [m].
+    /// Mechanical trail e (m).
     pub e: f64,
-    /// Distance between the two wheels s [m].
+    /// Distance between the two wheels s (m).
     pub s: f64,
-    /// Lateral mode shape at the bottom of the leg f_a [–].
+    /// Lateral mode shape at the bottom of the leg f_a (–).
     pub f_a: f64,
-    /// Slope of the lateral mode shape f_a′ [1/m].
+    /// Slope of the lateral mode shape f_a′ (1/m).
     pub f_a1: f64,
-    /// Torsional-roll moment of inertia I_φ [kg m²].
+    /// Torsional-roll moment of inertia I_φ (kg m²).
     pub I_phi: f64,
-    /// Modal mass of the hanging gear m_f [kg].
+    /// Modal mass of the hanging gear m_f (kg).
     pub m_f: f64,
-    /// Polar moment of inertia of wheel, tyre and brake I_yb [kg m²].
+    /// Polar moment of inertia of wheel, tyre and brake I_yb (kg m²).
     pub I_yb: f64,
-    /// Loaded tyre radius r [m].
+    /// Loaded tyre radius r (m).
     pub r: f64,
-    /// Lateral force slope per tyre C_Fα [N/rad].
+    /// Lateral force slope per tyre C_Fα (N/rad).
     pub C_Fa: f64,
-    /// Aligning moment slope per tyre C_Mα [N m/rad].
+    /// Aligning moment slope per tyre C_Mα (N m/rad).
     pub C_Ma: f64,
-    /// Relaxation length σ [m].
+    /// Relaxation length σ (m).
     pub sigma: f64,
-    /// Half contact length a [m].
+    /// Half contact length a (m).
     pub a: f64,
-    /// Static vertical load per tyre F_z0 [N].
+    /// Static vertical load per tyre F_z0 (N).
     pub F_z0: f64,
-    /// Torsional-yaw damping c_ψ [N m s/rad].
+    /// Torsional-yaw damping c_ψ (N m s/rad).
     pub c_psi: f64,
-    /// Torsional-roll damping c_φ [N m s/rad].
+    /// Torsional-roll damping c_φ (N m s/rad).
     pub c_phi: f64,
-    /// Vertical tyre stiffness k_v [N/m].
+    /// Vertical tyre stiffness k_v (N/m).
     pub k_v: f64,
-    /// Overall torsional-yaw structural stiffness k_ψ [N m/rad].
+    /// Overall torsional-yaw structural stiffness k_ψ (N m/rad).
     pub k_psi: f64,
-    /// Torsional-roll structural stiffness k_φ [N m/rad].
+    /// Torsional-roll structural stiffness k_φ (N m/rad).
     pub k_phi: f64,
-    /// First lateral natural frequency τ₁ as an angular frequency [rad/s] (docs/model.md).
+    /// First lateral natural frequency τ₁ as an angular frequency (rad/s) (docs/model.md).
     pub tau1: f64,
-    /// Relative damping of the lateral mode ζ_n [–].
+    /// Relative damping of the lateral mode ζ_n (–).
     pub zeta_n: f64,
-    /// Forward speed V [m/s].
+    /// Forward speed V (m/s).
     pub V: f64,
-    /// Device spring k [N m/rad].
+    /// Device spring k (N m/rad).
     pub k: f64,
-    /// Device damper c [N m s/rad].
+    /// Device damper c (N m s/rad).
     pub c: f64,
-    /// Device inerter b [kg m²] (S2 only).
+    /// Device inerter b (kg m²) (S2 only).
     pub b: f64,
 }
 

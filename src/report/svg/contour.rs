@@ -1,6 +1,6 @@
 //! Contour lines by marching squares, joined into polylines.
 //!
-//! `values[j * nx + i]` is the value at the grid point `(xs[i], ys[j])`. A contour crosses a
+//! `values[j * nx + i]` is the value at the grid point `(xs(i), ys(j))`. A contour crosses a
 //! grid edge where the values at its two ends lie on opposite sides of the level (a value equal
 //! to the level counts as above), at the linearly interpolated point. Each cell joins its
 //! crossings in pairs; in a saddle cell (four crossings) the mean of the corners decides which.

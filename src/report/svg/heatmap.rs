@@ -26,7 +26,7 @@ struct Point {
     colour: Colour,
 }
 
-/// A heat map: `values[j * x.len() + i]` is the value at `(x[i], y[j])`, the centre of a cell.
+/// A heat map: `values[j * x.len() + i]` is the value at `(x(i), y(j))`, the centre of a cell.
 /// Cell edges lie halfway between centres (in log coordinates on a log axis), the outer ones
 /// half a step beyond the outer centres.
 ///
