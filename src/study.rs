@@ -16,7 +16,8 @@
 use crate::device_opt::{self, Device, DeviceOptSettings, DeviceOptimum};
 use crate::experiment::{Experiment, ExperimentError, Metrics, TimeHistory};
 use crate::fokker::{self, GearBuild};
-use crate::hand::{GearParams, Layout};
+use crate::gear::model::{FixedLinear, GearModel, ModelError};
+use crate::gear::{GearParams, Layout};
 use crate::paper::{self, Case};
 use nalgebra::SMatrix;
 use serde::Serialize;
@@ -30,27 +31,27 @@ pub struct CaseResult {
     pub key: &'static str,
     /// The paper's label.
     pub label: &'static str,
-    /// Our ψ_peak [rad].
+    /// Our ψ_peak (rad).
     pub psi_peak: f64,
-    /// Its time [s].
+    /// Its time (s).
     pub t_psi_peak: f64,
-    /// Our t_settle [s] (null if not settled in the window).
+    /// Our t_settle (s) (null if not settled in the window).
     pub t_settle: Option<f64>,
-    /// Our second peak [rad].
+    /// Our second peak (rad).
     pub second_peak: f64,
-    /// Our Λ_max [fraction].
+    /// Our Λ_max (fraction).
     pub lambda_max: f64,
-    /// Our improvement over our default's ψ_peak [%].
+    /// Our improvement over our default's ψ_peak (%).
     pub improvement_percent: f64,
-    /// Our device spring [N m/rad].
+    /// Our device spring (N m/rad).
     pub k: f64,
-    /// Our device damper [N m s/rad].
+    /// Our device damper (N m s/rad).
     pub c: f64,
-    /// Our device inerter [kg m²].
+    /// Our device inerter (kg m²).
     pub b: f64,
     /// Whether our device meets the case's constraints.
     pub feasible: bool,
-    /// The second-peak bound used (for † cases) [rad].
+    /// The second-peak bound used (for † cases) (rad).
     pub second_peak_bound: Option<f64>,
     /// Evaluations the optimisation used (0 for the default).
     pub evaluations: usize,
@@ -65,11 +66,11 @@ pub struct CaseResult {
 /// The paper's row.
 #[derive(Debug, Clone, Serialize)]
 pub struct PaperCase {
-    /// ψ_peak [rad].
+    /// ψ_peak (rad).
     pub psi_peak: f64,
-    /// t_settle [s].
+    /// t_settle (s).
     pub t_settle: f64,
-    /// Improvement [%].
+    /// Improvement (%).
     pub improvement_percent: f64,
     /// Device spring.
     pub k: f64,
@@ -82,11 +83,11 @@ pub struct PaperCase {
 /// A device's metrics on our gear.
 #[derive(Debug, Clone, Serialize)]
 pub struct Evaluated {
-    /// ψ_peak [rad].
+    /// ψ_peak (rad).
     pub psi_peak: f64,
-    /// t_settle [s].
+    /// t_settle (s).
     pub t_settle: Option<f64>,
-    /// Second peak [rad].
+    /// Second peak (rad).
     pub second_peak: f64,
 }
 
@@ -97,24 +98,24 @@ pub struct Sweep {
     pub parameter: &'static str,
     /// The scale factors t*.
     pub scale: Vec<f64>,
-    /// ψ_peak at each [rad].
+    /// ψ_peak at each (rad).
     pub psi_peak: Vec<f64>,
-    /// t_settle at each [s].
+    /// t_settle at each (s).
     pub t_settle: Vec<Option<f64>>,
-    /// Improvement over t* = 1 [%].
+    /// Improvement over t* = 1 (%).
     pub improvement_percent: Vec<f64>,
 }
 
 /// The least-damped mode against speed.
 #[derive(Debug, Clone, Serialize)]
 pub struct StabilityScan {
-    /// Speeds [m/s].
+    /// Speeds (m/s).
     pub speed: Vec<f64>,
-    /// max Re λ at each [1/s].
+    /// max Re λ at each (1/s).
     pub max_real_part: Vec<f64>,
     /// Minimum damping ratio at each.
     pub min_damping_ratio: Vec<f64>,
-    /// The critical speed in the range [m/s], if max Re λ crosses 0 there.
+    /// The critical speed in the range (m/s), if max Re λ crosses 0 there.
     pub critical_speed: Option<f64>,
     /// What the search found, in words.
     pub status: String,
@@ -128,22 +129,22 @@ pub struct StabilityScan {
 /// One mode of the state matrix, from `solver::stability::modes`.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct ModeSummary {
-    /// Damped frequency [Hz].
+    /// Damped frequency (Hz).
     pub frequency_hz: f64,
     /// Damping ratio ζ = −Re λ / |λ|.
     pub damping_ratio: f64,
-    /// Re λ [1/s].
+    /// Re λ (1/s).
     pub real_part: f64,
 }
 
 /// max Re λ of the default layout over speed × device damping c.
 #[derive(Debug, Clone, Serialize)]
 pub struct StabilityMapData {
-    /// Speeds V [m/s] (columns).
+    /// Speeds V (m/s) (columns).
     pub speed: Vec<f64>,
-    /// Device damping c [N m s/rad] (rows).
+    /// Device damping c (N m s/rad) (rows).
     pub c: Vec<f64>,
-    /// max Re λ [1/s] at (c[i], speed[j]), row-major at i · speed.len() + j.
+    /// max Re λ (1/s) at (c(i), speed(j)), row-major at i · speed.len() + j.
     pub max_real_part: Vec<f64>,
 }
 
@@ -156,13 +157,13 @@ pub struct StudyResults {
     pub sweep_s: Sweep,
     /// t_e* sweep.
     pub sweep_e: Sweep,
-    /// ψ_peak with the trail removed (t_e* = 0) [rad].
+    /// ψ_peak with the trail removed (t_e* = 0) (rad).
     pub psi_peak_e_removed: f64,
     /// Stability of the default system over speed.
     pub stability: StabilityScan,
     /// Stability of the default layout over speed × device damping.
     pub stability_map: StabilityMapData,
-    /// The settling band half-width used [rad].
+    /// The settling band half-width used (rad).
     pub band: f64,
     /// Time histories for the figures, by name (`psi_default`, ..., `ts_0.5`, ...).
     #[serde(skip)]
@@ -181,6 +182,9 @@ pub enum StudyError {
     /// The stability analysis failed.
     #[error("stability: {0}")]
     Stability(String),
+    /// The model could not be built or evaluated.
+    #[error(transparent)]
+    Model(#[from] ModelError),
 }
 
 /// Samples per time history (0.5 s at 1 ms).
@@ -401,14 +405,9 @@ pub fn stability_scan(
     layout: Layout,
     range: (f64, f64),
 ) -> Result<StabilityScan, StudyError> {
-    if !(range.0 > 0.0 && range.0 < range.1 && range.1.is_finite()) {
-        return Err(StudyError::Stability(format!(
-            "speed range {}:{} must be increasing and positive (Ω = V / r needs V > 0)",
-            range.0, range.1
-        )));
-    }
+    check_speed_range(range)?;
     let model =
-        fokker::build(gear, layout, fokker::Backend::Hand).map_err(StudyError::Stability)?;
+        fokker::build(gear, layout, fokker::Backend::Generated).map_err(StudyError::Stability)?;
     crate::with_gear_model!(&model, m => scan_model(m, gear, range))
 }
 
@@ -465,10 +464,47 @@ fn scan_model<const N: usize, M: GearBuild + LinearModel<N>>(
     gear: &GearParams,
     range: (f64, f64),
 ) -> Result<StabilityScan, StudyError> {
-    let err = |e: solver::SolverError| StudyError::Stability(e.to_string());
     let a_at = |v: f64| state_matrix_of::<N, M>(&GearParams { V: v, ..*gear });
+    scan_with(a_at, &m.state_matrix(), range)
+}
+
+/// The stability scan of any gear model over the speed `V` in `range`; the modes and
+/// eigenvalues are those at the model's own speed.
+pub fn stability_scan_of(
+    model: &dyn GearModel,
+    range: (f64, f64),
+) -> Result<StabilityScan, StudyError> {
+    check_speed_range(range)?;
+    if model.get("V").is_none() {
+        return Err(StudyError::Stability(format!(
+            "{} has no speed parameter 'V' to scan",
+            model.name()
+        )));
+    }
+    let err = |e: ModelError| StudyError::Stability(e.to_string());
+    crate::with_state_count!(model.state_count(), N => {
+        let nominal = FixedLinear::<N>::of(model).map_err(err)?.a;
+        let a_at = |v: f64| {
+            let mut m = model.boxed_clone();
+            // A speed the model rejects gives a NaN matrix, which the solver rejects as
+            // non-finite (never used as a result).
+            m.set("V", v)
+                .and_then(|()| FixedLinear::<N>::of(m.as_ref()))
+                .map(|l| l.a)
+                .unwrap_or_else(|_| SMatrix::from_element(f64::NAN))
+        };
+        scan_with(a_at, &nominal, range)
+    })
+}
+
+fn scan_with<const N: usize>(
+    a_at: impl Fn(f64) -> SMatrix<f64, N, N>,
+    nominal: &SMatrix<f64, N, N>,
+    range: (f64, f64),
+) -> Result<StabilityScan, StudyError> {
+    let err = |e: solver::SolverError| StudyError::Stability(e.to_string());
     let search =
-        stability::critical_speed(a_at, range.0, range.1, &CriticalSpeedSettings::default())
+        stability::critical_speed(&a_at, range.0, range.1, &CriticalSpeedSettings::default())
             .map_err(err)?;
     let (critical_speed, status) = match search.status {
         CriticalSpeedStatus::Found {
@@ -501,12 +537,12 @@ fn scan_model<const N: usize, M: GearBuild + LinearModel<N>>(
     for &(v, _) in &search.scan {
         min_damping_ratio.push(stability::min_damping_ratio(&a_at(v)).map_err(err)?);
     }
-    let eigenvalues = stability::eigenvalues(&m.state_matrix())
+    let eigenvalues = stability::eigenvalues(nominal)
         .map_err(err)?
         .iter()
         .map(|z| [z.re, z.im])
         .collect();
-    let modes = stability::modes(&m.state_matrix())
+    let modes = stability::modes(nominal)
         .map_err(err)?
         .iter()
         .map(|md| ModeSummary {
@@ -524,4 +560,15 @@ fn scan_model<const N: usize, M: GearBuild + LinearModel<N>>(
         eigenvalues,
         modes,
     })
+}
+
+fn check_speed_range(range: (f64, f64)) -> Result<(), StudyError> {
+    if range.0 > 0.0 && range.0 < range.1 && range.1.is_finite() {
+        Ok(())
+    } else {
+        Err(StudyError::Stability(format!(
+            "speed range {}:{} must be increasing and positive (Ω = V / r needs V > 0)",
+            range.0, range.1
+        )))
+    }
 }
