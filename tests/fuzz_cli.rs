@@ -1,0 +1,718 @@
+//! Fuzz test of the `shimmy` binary: hostile `--set` values, parameter files and option values.
+//!
+//! Every case runs the built binary as a subprocess with a 5 s limit. The property, for every
+//! case:
+//! - the run ends within 5 s (no hang) with exit code 0 or 2, and never panics;
+//! - exit 2 comes with an error whose first line starts with `error:` and which is that one
+//!   line (clap's argument errors may add their usage hint);
+//! - exit 0 prints no `NaN`, no `inf` and no number of more than 30 digits;
+//! - judged by meaning (an oracle written from the physics, independent of the code):
+//!   a negative value for a parameter that physics keeps ≥ 0 (masses, inertias, stiffnesses,
+//!   tyre slopes, σ, r, V, F_z0, τ₁, ζ, the device's k, c, b, ...), a NaN or infinite value, an
+//!   unknown name or `b` on a layout without an inerter is refused with exit 2 and, when it is
+//!   the only odd input, the error names the parameter; an extreme magnitude (beyond 1e±100)
+//!   that is refused names the parameter; a `simulate` that exits 0 without `--allow-partial`
+//!   reports status `complete`; an `optimise` that exits 0 is feasible and says so.
+//!
+//! Seeded: the seed is `SHIMMY_FUZZ_SEED` (a u64; a fixed default otherwise, so CI is
+//! reproducible) and is printed with the failing case, as a shell command line to rerun.
+//! `SHIMMY_FUZZ_CASES` scales the number of cases (default 1.0 = 560 cases).
+
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestError, TestRng, TestRunner};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+/// A run must end within this (the issue's bound); the normal run takes well under 1 s.
+const TIME_LIMIT: Duration = Duration::from_secs(5);
+
+/// The default seed: fixed so that CI runs the same cases every time.
+const DEFAULT_SEED: u64 = 0x5eed_1313;
+
+/// Every parameter name of the Fokker gear (docs: the README's list).
+const NAMES: [&str; 26] = [
+    "I_psi_tot",
+    "m1",
+    "e",
+    "s",
+    "f_a",
+    "f_a1",
+    "I_phi",
+    "m_f",
+    "I_yb",
+    "r",
+    "C_Fa",
+    "C_Ma",
+    "sigma",
+    "a",
+    "F_z0",
+    "c_psi",
+    "c_phi",
+    "k_v",
+    "k_psi",
+    "k_phi",
+    "tau1",
+    "zeta_n",
+    "V",
+    "k",
+    "c",
+    "b",
+];
+
+/// Parameters physics keeps ≥ 0: masses, inertias, stiffnesses, dampers, tyre slopes, lengths
+/// that are distances (r, σ, a, s), V, F_z0, τ₁ (a frequency), ζ and every device value
+/// (a passive device). Only the trail e and the mode-shape values f_a, f_a1 may take any sign.
+const NONNEGATIVE: [&str; 23] = [
+    "I_psi_tot",
+    "m1",
+    "s",
+    "I_phi",
+    "m_f",
+    "I_yb",
+    "r",
+    "C_Fa",
+    "C_Ma",
+    "sigma",
+    "a",
+    "F_z0",
+    "c_psi",
+    "c_phi",
+    "k_v",
+    "k_psi",
+    "k_phi",
+    "tau1",
+    "zeta_n",
+    "V",
+    "k",
+    "c",
+    "b",
+];
+
+/// Parameters that must be strictly positive (they divide or are the scale of a mode).
+const POSITIVE: [&str; 7] = ["I_psi_tot", "I_phi", "m_f", "sigma", "r", "F_z0", "V"];
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Layout {
+    Default,
+    S1,
+    S2,
+}
+
+impl Layout {
+    fn arg(self) -> &'static str {
+        match self {
+            Layout::Default => "default",
+            Layout::S1 => "s1",
+            Layout::S2 => "s2",
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+enum Sub {
+    Simulate {
+        layout: Layout,
+        method: &'static str,
+        json: bool,
+        allow_partial: bool,
+    },
+    Optimise {
+        layout: Layout,
+        json: bool,
+        t_settle_max: Option<String>,
+        /// `Some(None)`: the flag alone (the paper's bound).
+        second_peak: Option<Option<String>>,
+    },
+    Stability {
+        layout: Layout,
+        json: bool,
+        speed_range: Option<String>,
+    },
+}
+
+/// A parameter file: its extension and its bytes.
+#[derive(Debug, Clone)]
+struct ParamFile {
+    ext: &'static str,
+    bytes: Vec<u8>,
+    /// The file gives one name (or the `params` table) twice: it must be refused.
+    duplicate: bool,
+}
+
+#[derive(Debug, Clone)]
+struct Case {
+    sub: Sub,
+    sets: Vec<(String, String)>,
+    band_ref: Option<String>,
+    file: Option<ParamFile>,
+}
+
+/// How the oracle reads one `--set` value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    /// Finite, inside the domain, magnitude within 1e±100 (or 0).
+    Plain,
+    /// Finite, inside the domain, magnitude beyond 1e±100.
+    Extreme,
+    /// Must be refused: outside the domain, not finite, not a number, unknown name.
+    Refused,
+}
+
+fn layout_has(layout: Layout, name: &str) -> bool {
+    name != "b" || layout == Layout::S2
+}
+
+fn classify(layout: Layout, name: &str, value: &str) -> Kind {
+    if !NAMES.contains(&name) || !layout_has(layout, name) {
+        return Kind::Refused;
+    }
+    let Ok(v) = value.trim().parse::<f64>() else {
+        return Kind::Refused;
+    };
+    if !v.is_finite()
+        || (v < 0.0 && NONNEGATIVE.contains(&name))
+        || (v == 0.0 && POSITIVE.contains(&name))
+    {
+        return Kind::Refused;
+    }
+    if v != 0.0 && !(1e-100..=1e100).contains(&v.abs()) {
+        Kind::Extreme
+    } else {
+        Kind::Plain
+    }
+}
+
+impl Case {
+    fn layout(&self) -> Layout {
+        match &self.sub {
+            Sub::Simulate { layout, .. }
+            | Sub::Optimise { layout, .. }
+            | Sub::Stability { layout, .. } => *layout,
+        }
+    }
+
+    /// The effective `--set` values: the last one of each name wins for the oracle (the CLI
+    /// may also refuse a repeated name, which is an exit 2 the oracle allows).
+    fn repeated_name(&self) -> bool {
+        let mut seen = std::collections::HashSet::new();
+        !self.sets.iter().all(|(n, _)| seen.insert(n.clone()))
+    }
+
+    /// True when every input except the `--set`s is a plain, valid one.
+    fn options_plain(&self) -> bool {
+        let plain_sub = match &self.sub {
+            Sub::Simulate { .. } => true,
+            Sub::Optimise {
+                layout,
+                t_settle_max,
+                second_peak,
+                ..
+            } => *layout != Layout::Default && t_settle_max.is_none() && second_peak.is_none(),
+            Sub::Stability { speed_range, .. } => speed_range.is_none(),
+        };
+        plain_sub && self.band_ref.is_none() && self.file.is_none() && !self.repeated_name()
+    }
+
+    fn args(&self, file: Option<&Path>) -> Vec<String> {
+        let mut a: Vec<String> = Vec::new();
+        let s = |x: &str| x.to_string();
+        match &self.sub {
+            Sub::Simulate {
+                layout,
+                method,
+                json,
+                allow_partial,
+            } => {
+                a.extend([s("simulate"), s("--layout"), s(layout.arg())]);
+                a.extend([s("--method"), s(method)]);
+                if *json {
+                    a.push(s("--json"));
+                }
+                if *allow_partial {
+                    a.push(s("--allow-partial"));
+                }
+            }
+            Sub::Optimise {
+                layout,
+                json,
+                t_settle_max,
+                second_peak,
+            } => {
+                a.extend([s("optimise"), s("--layout"), s(layout.arg())]);
+                if *json {
+                    a.push(s("--json"));
+                }
+                if let Some(t) = t_settle_max {
+                    a.extend([s("--t-settle-max"), t.clone()]);
+                }
+                match second_peak {
+                    None => {}
+                    Some(None) => a.push(s("--second-peak")),
+                    Some(Some(v)) => a.extend([s("--second-peak"), v.clone()]),
+                }
+            }
+            Sub::Stability {
+                layout,
+                json,
+                speed_range,
+            } => {
+                a.extend([s("stability"), s("--layout"), s(layout.arg())]);
+                if *json {
+                    a.push(s("--json"));
+                }
+                if let Some(r) = speed_range {
+                    a.extend([s("--speed-range"), r.clone()]);
+                }
+            }
+        }
+        if let Some(b) = &self.band_ref {
+            a.extend([s("--band-ref"), b.clone()]);
+        }
+        if let Some(path) = file {
+            a.push(s("--params"));
+            a.push(path.display().to_string());
+        }
+        for (n, v) in &self.sets {
+            a.push(format!("--set={n}={v}"));
+        }
+        a
+    }
+}
+
+/// A number as text: plain magnitudes, huge, tiny, negative, zero, and the non-numbers.
+fn value_text() -> impl Strategy<Value = String> {
+    let mantissa = 1.0f64..10.0;
+    prop_oneof![
+        4 => (mantissa.clone(), -3i32..8).prop_map(|(m, e)| format!("{m:.4}e{e}")),
+        2 => (mantissa.clone(), 100i32..309).prop_map(|(m, e)| format!("{m:.3}e{e}")),
+        2 => (mantissa.clone(), -308i32..-100).prop_map(|(m, e)| format!("{m:.3}e{e}")),
+        1 => (mantissa.clone(), 8i32..100).prop_map(|(m, e)| format!("{m:.3}e{e}")),
+        1 => (mantissa.clone(), -100i32..-3).prop_map(|(m, e)| format!("{m:.3}e{e}")),
+        3 => (mantissa, -3i32..309).prop_map(|(m, e)| format!("-{m:.3}e{e}")),
+        1 => Just("0".to_string()),
+        1 => Just("-0".to_string()),
+        2 => prop::sample::select(vec![
+            "NaN", "nan", "inf", "-inf", "1e400", "-1e400", "", "abc", "1e", "0x10", "--", "1,5",
+            "5e-324", "1.7976931348623157e308",
+        ])
+        .prop_map(str::to_string),
+    ]
+}
+
+fn name() -> impl Strategy<Value = String> {
+    prop_oneof![
+        12 => prop::sample::select(NAMES.to_vec()).prop_map(str::to_string),
+        1 => prop::sample::select(vec!["sigm", "K", "Omega", "eps", "", "c c", "b="])
+            .prop_map(str::to_string),
+    ]
+}
+
+fn layout() -> impl Strategy<Value = Layout> {
+    prop::sample::select(vec![Layout::Default, Layout::S1, Layout::S2])
+}
+
+/// `--set` values on `simulate` and `stability` (cheap runs) and sometimes `optimise`.
+fn sets_case() -> impl Strategy<Value = Case> {
+    let sub = prop_oneof![
+        6 => (layout(), prop::sample::select(vec!["exact", "exact", "dp5", "rk4"]), any::<bool>(), prop::bool::weighted(0.2))
+            .prop_map(|(layout, method, json, allow_partial)| Sub::Simulate { layout, method, json, allow_partial }),
+        2 => (layout(), any::<bool>()).prop_map(|(layout, json)| Sub::Stability { layout, json, speed_range: None }),
+        1 => (prop::sample::select(vec![Layout::S1, Layout::S2]), any::<bool>())
+            .prop_map(|(layout, json)| Sub::Optimise { layout, json, t_settle_max: None, second_peak: None }),
+    ];
+    (sub, prop::collection::vec((name(), value_text()), 1..=3)).prop_map(|(sub, sets)| Case {
+        sub,
+        sets,
+        band_ref: None,
+        file: None,
+    })
+}
+
+/// A random JSON tree whose keys are mostly parameter names.
+fn json_tree() -> impl Strategy<Value = serde_json::Value> {
+    use serde_json::Value;
+    let leaf = prop_oneof![
+        6 => value_text().prop_map(|t| match t.parse::<f64>() {
+            Ok(v) if v.is_finite() => serde_json::Number::from_f64(v).map_or(Value::Null, Value::Number),
+            _ => Value::String(t),
+        }),
+        1 => any::<bool>().prop_map(Value::Bool),
+        1 => Just(Value::Null),
+        1 => "[a-z]{0,5}".prop_map(Value::String),
+        1 => any::<i64>().prop_map(|i| Value::Number(i.into())),
+    ];
+    leaf.prop_recursive(3, 24, 6, |inner| {
+        prop_oneof![
+            prop::collection::vec(inner.clone(), 0..4).prop_map(Value::Array),
+            prop::collection::vec(
+                (
+                    prop_oneof![4 => name(), 1 => Just("params".to_string())],
+                    inner
+                ),
+                0..6
+            )
+            .prop_map(|kv| Value::Object(kv.into_iter().collect())),
+        ]
+    })
+}
+
+fn file_strategy() -> impl Strategy<Value = ParamFile> {
+    let object = |tree: serde_json::Value| match tree {
+        serde_json::Value::Object(m) => m,
+        other => [("params".to_string(), other)].into_iter().collect(),
+    };
+    prop_oneof![
+        // Random bytes, under either extension.
+        2 => (prop::collection::vec(any::<u8>(), 0..200), prop::bool::ANY)
+            .prop_map(|(bytes, toml)| ParamFile { ext: if toml { "toml" } else { "json" }, bytes, duplicate: false }),
+        3 => json_tree().prop_map(move |t| ParamFile {
+            ext: "json",
+            bytes: serde_json::to_vec_pretty(&object(t)).unwrap(),
+            duplicate: false,
+        }),
+        3 => json_tree().prop_map(move |t| {
+            // TOML has no null; a tree that holds one is written as JSON under .toml.
+            let m = object(t);
+            let bytes = toml::to_string(&m)
+                .map(String::into_bytes)
+                .unwrap_or_else(|_| serde_json::to_vec(&m).unwrap());
+            ParamFile { ext: "toml", bytes, duplicate: false }
+        }),
+        // Hand-made edge cases: BOM, duplicate keys, two `params` objects, huge values.
+        2 => (prop::sample::select(NAMES.to_vec()), value_text(), 0usize..5).prop_map(|(n, v, form)| {
+            let text = match form {
+                0 => format!("\u{feff}{{\"{n}\": {v}}}"),
+                1 => format!("{{\"{n}\": 1.0, \"{n}\": {v}}}"),
+                2 => format!("{{\"params\": {{\"{n}\": 1.0}}, \"params\": {{\"{n}\": {v}}}}}"),
+                3 => format!("{n} = {v}\n"),
+                _ => format!("[params]\n{n} = {v}\n[params]\n{n} = 2.0\n"),
+            };
+            ParamFile {
+                ext: if form >= 3 { "toml" } else { "json" },
+                bytes: text.into_bytes(),
+                duplicate: matches!(form, 1 | 2 | 4),
+            }
+        }),
+    ]
+}
+
+fn files_case() -> impl Strategy<Value = Case> {
+    (
+        layout(),
+        prop::sample::select(vec!["exact", "dp5"]),
+        any::<bool>(),
+        file_strategy(),
+    )
+        .prop_map(|(layout, method, json, file)| Case {
+            sub: Sub::Simulate {
+                layout,
+                method,
+                json,
+                allow_partial: false,
+            },
+            sets: Vec::new(),
+            band_ref: None,
+            file: Some(file),
+        })
+}
+
+/// Option values: band references, settling limits, second-peak bounds, speed ranges.
+fn options_case() -> impl Strategy<Value = Case> {
+    let band = prop_oneof![
+        1 => Just(None),
+        1 => prop::sample::select(vec!["paper", "computed", "Paper", "x"]).prop_map(|s| Some(s.to_string())),
+        3 => value_text().prop_map(Some),
+    ];
+    let sub = prop_oneof![
+        2 => (prop::sample::select(vec![Layout::S1, Layout::S2, Layout::Default]), any::<bool>(),
+              prop::option::of(value_text()),
+              prop::option::of(prop::option::of(value_text())))
+            .prop_map(|(layout, json, t_settle_max, second_peak)| Sub::Optimise { layout, json, t_settle_max, second_peak }),
+        2 => (layout(), any::<bool>(), (value_text(), value_text()), 0usize..4)
+            .prop_map(|(layout, json, (a, b), form)| Sub::Stability {
+                layout,
+                json,
+                speed_range: Some(match form {
+                    0 => format!("{a}:{b}"),
+                    1 => format!("1:{b}"),
+                    2 => format!("{a}:150"),
+                    _ => a,
+                }),
+            }),
+        1 => (layout(), any::<bool>()).prop_map(|(layout, json)| Sub::Simulate { layout, json, method: "exact", allow_partial: false }),
+    ];
+    (sub, band).prop_map(|(sub, band_ref)| Case {
+        sub,
+        sets: Vec::new(),
+        band_ref,
+        file: None,
+    })
+}
+
+struct Outcome {
+    code: Option<i32>,
+    stdout: String,
+    stderr: String,
+    elapsed: Duration,
+}
+
+fn scratch_dir() -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("shimmy-fuzz-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Runs the binary with a time limit; output goes to files so a full pipe never blocks it.
+fn run(case: &Case) -> (Vec<String>, Result<Outcome, String>) {
+    static COUNTER: AtomicUsize = AtomicUsize::new(0);
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let dir = scratch_dir();
+    let file = case.file.as_ref().map(|f| {
+        let path = dir.join(format!("case{n}.{}", f.ext));
+        std::fs::write(&path, &f.bytes).unwrap();
+        path
+    });
+    let args = case.args(file.as_deref());
+    let (out_path, err_path) = (dir.join(format!("case{n}.out")), dir.join(format!("case{n}.err")));
+    let start = Instant::now();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_shimmy"))
+        .args(&args)
+        .current_dir(&dir)
+        .stdin(Stdio::null())
+        .stdout(std::fs::File::create(&out_path).unwrap())
+        .stderr(std::fs::File::create(&err_path).unwrap())
+        .spawn()
+        .expect("the shimmy binary starts");
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break Some(status);
+        }
+        if start.elapsed() > TIME_LIMIT {
+            let _ = child.kill();
+            let _ = child.wait();
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    let elapsed = start.elapsed();
+    let read = |p: &Path| String::from_utf8_lossy(&std::fs::read(p).unwrap_or_default()).into_owned();
+    let outcome = Outcome {
+        code: status.and_then(|s| s.code()),
+        stdout: read(&out_path),
+        stderr: read(&err_path),
+        elapsed,
+    };
+    for p in [Some(out_path), Some(err_path), file].into_iter().flatten() {
+        let _ = std::fs::remove_file(p);
+    }
+    match status {
+        None => (args, Err(format!("no result within {TIME_LIMIT:?} (hang)"))),
+        Some(_) => (args, Ok(outcome)),
+    }
+}
+
+/// The longest run of digits in `text` (a 300-digit decimal is unreadable output).
+fn longest_digit_run(text: &str) -> usize {
+    text.split(|c: char| !c.is_ascii_digit())
+        .map(str::len)
+        .max()
+        .unwrap_or(0)
+}
+
+fn has_word(text: &str, word: &str) -> bool {
+    text.split(|c: char| !c.is_alphanumeric() && c != '_')
+        .any(|w| w == word)
+}
+
+/// The property; `Err` names what went wrong.
+fn check(case: &Case, o: &Outcome) -> Result<(), String> {
+    let err = o.stderr.trim_end();
+    if err.contains("panicked") || err.contains("RUST_BACKTRACE") {
+        return Err(format!("panic: {err}"));
+    }
+    if o.elapsed > TIME_LIMIT {
+        return Err(format!("took {:?}", o.elapsed));
+    }
+    let layout = case.layout();
+    let kinds: Vec<(&str, Kind)> = case
+        .sets
+        .iter()
+        .map(|(n, v)| (n.as_str(), classify(layout, n, v)))
+        .collect();
+    let refused: Vec<&str> = kinds
+        .iter()
+        .filter(|(_, k)| *k == Kind::Refused)
+        .map(|(n, _)| *n)
+        .collect();
+    let extreme: Vec<&str> = kinds
+        .iter()
+        .filter(|(_, k)| *k == Kind::Extreme)
+        .map(|(n, _)| *n)
+        .collect();
+    match o.code {
+        Some(2) => {
+            let first = err.lines().next().unwrap_or("");
+            if !first.starts_with("error:") || first.len() <= "error:".len() + 1 {
+                return Err(format!("exit 2 without an 'error: ...' line: {err:?}"));
+            }
+            let clap_usage = err.contains("Usage:");
+            if !clap_usage && err.lines().count() != 1 {
+                return Err(format!("exit 2 with a multi-line error: {err:?}"));
+            }
+            // The only odd input must be named (only when the option values are plain, so
+            // nothing else could have been the first error).
+            let lone = |names: &[&str]| names.len() == 1 && case.options_plain();
+            if lone(&refused) && !refused[0].is_empty() && extreme.is_empty() && !err.contains(refused[0]) {
+                return Err(format!("the error does not name '{}': {err}", refused[0]));
+            }
+            if refused.is_empty() && lone(&extreme) && !err.contains(extreme[0]) {
+                return Err(format!(
+                    "an extreme value of '{}' is refused without naming it: {err}",
+                    extreme[0]
+                ));
+            }
+            Ok(())
+        }
+        Some(0) => {
+            if let Some(name) = refused.first() {
+                return Err(format!("'{name}' should have been refused, but exit 0"));
+            }
+            if case.file.as_ref().is_some_and(|f| f.duplicate) {
+                return Err("a file giving a name twice was accepted".into());
+            }
+            let out = &o.stdout;
+            if has_word(out, "NaN") || has_word(out, "inf") || has_word(out, "nan") {
+                return Err(format!("non-finite value printed: {out}"));
+            }
+            if longest_digit_run(out) > 30 {
+                return Err(format!("a number of more than 30 digits printed: {out}"));
+            }
+            let json = match &case.sub {
+                Sub::Simulate { json, .. } | Sub::Optimise { json, .. } | Sub::Stability { json, .. } => *json,
+            };
+            let value: Option<serde_json::Value> = if json {
+                Some(serde_json::from_str(out).map_err(|e| format!("invalid JSON ({e}): {out}"))?)
+            } else {
+                None
+            };
+            match &case.sub {
+                Sub::Simulate { allow_partial: false, .. } => {
+                    let complete = match &value {
+                        Some(v) => v.get("status").and_then(|s| s.as_str()) == Some("complete"),
+                        None => !out.contains("PARTIAL") && out.contains("complete"),
+                    };
+                    if !complete {
+                        return Err(format!("simulate exit 0 without a complete status: {out}"));
+                    }
+                }
+                Sub::Optimise { .. } => {
+                    let feasible = match &value {
+                        Some(v) => v.get("feasible").and_then(|f| f.as_bool()) == Some(true),
+                        None => !out.contains("INFEASIBLE"),
+                    };
+                    if !feasible {
+                        return Err(format!("optimise exit 0 with an infeasible result: {out}"));
+                    }
+                }
+                _ => {}
+            }
+            Ok(())
+        }
+        other => Err(format!("exit code {other:?} (stderr: {err})")),
+    }
+}
+
+fn seed() -> u64 {
+    std::env::var("SHIMMY_FUZZ_SEED")
+        .ok()
+        .and_then(|s| s.trim().parse().ok())
+        .unwrap_or(DEFAULT_SEED)
+}
+
+fn cases(base: u32) -> u32 {
+    let scale: f64 = std::env::var("SHIMMY_FUZZ_CASES")
+        .ok()
+        .and_then(|s| s.trim().parse().ok())
+        .unwrap_or(1.0);
+    ((f64::from(base) * scale).round() as u32).max(1)
+}
+
+fn shell_line(args: &[String]) -> String {
+    let quoted: Vec<String> = args.iter().map(|a| format!("'{}'", a.replace('\'', "'\\''"))).collect();
+    format!("shimmy {}", quoted.join(" "))
+}
+
+/// Runs `strategy` for `base` cases (scaled by `SHIMMY_FUZZ_CASES`) from this test's seed.
+fn fuzz(test: &str, base: u32, strategy: impl Strategy<Value = Case>) {
+    // Each test gets its own stream from the one seed, so they can run in parallel.
+    let seed = seed();
+    let mut bytes = [0u8; 32];
+    bytes[..8].copy_from_slice(&seed.to_le_bytes());
+    bytes[8..8 + test.len().min(24)].copy_from_slice(&test.as_bytes()[..test.len().min(24)]);
+    let config = Config {
+        cases: cases(base),
+        failure_persistence: None,
+        // Each shrink step is a subprocess: bounded so a failure is reported in seconds.
+        max_shrink_iters: 64,
+        ..Config::default()
+    };
+    let mut runner = TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &bytes));
+    // SHIMMY_FUZZ_SURVEY=1: record every failing case instead of stopping at the first, and
+    // print them by kind (to list what a change breaks or fixes); the test then fails if any.
+    let survey = std::env::var_os("SHIMMY_FUZZ_SURVEY").is_some();
+    let failures = std::sync::Mutex::new(Vec::<(String, String)>::new());
+    let result = runner.run(&strategy, |case| {
+        let (args, outcome) = run(&case);
+        let verdict = outcome.and_then(|o| check(&case, &o));
+        if survey {
+            if let Err(why) = &verdict {
+                failures.lock().unwrap().push((why.clone(), shell_line(&args)));
+            }
+            return Ok(());
+        }
+        verdict.map_err(|why| {
+            let file = case
+                .file
+                .as_ref()
+                .map(|f| format!("\n  with the --params file ({}): {:?}", f.ext, String::from_utf8_lossy(&f.bytes)))
+                .unwrap_or_default();
+            TestCaseError::fail(format!("{why}\n  rerun: {}{file}", shell_line(&args)))
+        })
+    });
+    let failures = failures.into_inner().unwrap();
+    if !failures.is_empty() {
+        let mut kinds: std::collections::BTreeMap<String, Vec<&(String, String)>> = Default::default();
+        for f in &failures {
+            let kind: String = f.0.chars().take(40).collect();
+            kinds.entry(kind).or_default().push(f);
+        }
+        for (kind, list) in &kinds {
+            eprintln!("{test}: {} x {kind}...\n    e.g. {}\n    {}", list.len(), list[0].1, list[0].0.lines().next().unwrap_or(""));
+        }
+        panic!("fuzz_cli::{test}: {} failing cases (SHIMMY_FUZZ_SEED={seed})", failures.len());
+    }
+    match result {
+        Ok(()) => {}
+        Err(TestError::Fail(why, _)) => panic!(
+            "fuzz_cli::{test} failed (SHIMMY_FUZZ_SEED={seed}): {why}"
+        ),
+        Err(TestError::Abort(why)) => panic!("fuzz_cli::{test} aborted (SHIMMY_FUZZ_SEED={seed}): {why}"),
+    }
+}
+
+#[test]
+fn fuzz_set_values() {
+    fuzz("set_values", 260, sets_case());
+}
+
+#[test]
+fn fuzz_parameter_files() {
+    fuzz("parameter_files", 150, files_case());
+}
+
+#[test]
+fn fuzz_option_values() {
+    fuzz("option_values", 150, options_case());
+}
