@@ -15,21 +15,31 @@
 //! time too ([`reduce::derive`], then [`reduce::Reduced::state_matrix_at`] or
 //! [`reduce::Reduced::rhs_at`]).
 //!
-//! Modules, in pipeline order: [`expr`] (symbolic expressions), [`spec`] (the data model),
-//! [`network`] (series/parallel devices), [`lagrange`] (names, energies, equations),
-//! [`reduce`] (first-order form), [`cse`] (shared evaluation of many expressions, for code
-//! generation), [`error`] (typed errors with origins), [`runtime`] (types
+//! Modules, in pipeline order: [`origin`] (where an item was written), [`error`] (typed
+//! errors with origins), [`spec_expr`] (expressions as written), [`device`] (network data),
+//! [`spec`] (the data model), [`expr`] (symbolic expressions), [`network`] (series/parallel
+//! devices expanded into elements), [`series_parallel`] (enumeration of every network of
+//! springs, dampers and inerters up to a size), [`lagrange`] (names, energies, equations),
+//! [`singular`] (changes of coordinates for singular mass and damping matrices), [`reduce`]
+//! (first-order form), [`sensitivity`] (derivatives of the state matrix by a parameter),
+//! [`cse`] (shared evaluation of many expressions, for code generation), [`runtime`] (types
 //! generated code uses).
 #![warn(missing_docs)]
 
 pub mod cse;
+pub mod device;
 pub mod error;
 pub mod expr;
 pub mod lagrange;
 pub mod network;
+pub mod origin;
 pub mod reduce;
 pub mod runtime;
+pub mod sensitivity;
+pub mod series_parallel;
+pub mod singular;
 pub mod spec;
+pub mod spec_expr;
 
 pub use error::SpecError;
 pub use reduce::{Reduced, derive};
