@@ -132,18 +132,18 @@ impl std::fmt::Display for IntegrationStatus {
             Self::Completed => write!(f, "completed"),
             Self::MaxStepsReached { t_reached } => write!(
                 f,
-                "stopped early at t = {t_reached} s: the step budget ran out (partial result)"
+                "stopped early at t = {t_reached:.4e} s: the step budget ran out (partial result)"
             ),
             Self::StepSizeUnderflow { t_reached, step } => write!(
                 f,
-                "stopped early at t = {t_reached} s: the step size underflowed ({step:e} s); \
+                "stopped early at t = {t_reached:.4e} s: the step size underflowed ({step:e} s); \
                  the model is too stiff or blows up (partial result)"
             ),
             Self::Diverged {
                 t_reached, value, ..
             } => write!(
                 f,
-                "stopped early at t = {t_reached} s: the response grows without bound \
+                "stopped early at t = {t_reached:.4e} s: the response grows without bound \
                  (a state reached {value:e}); the model is unstable (partial result)"
             ),
         }
