@@ -11,6 +11,7 @@ use crate::gear::{
     Fokker100S2Params,
 };
 use crate::hand::{FokkerS1, FokkerS2, GearParams, Layout};
+use model_spec::runtime::ParamError;
 use solver::StateNames;
 
 /// Which implementation of the model equations runs.
@@ -77,6 +78,27 @@ macro_rules! generated_params {
             zeta_n: $p.zeta_n, V: $p.V, k: $p.k, c: $p.c $(, $extra: $p.$extra)*
         }
     };
+}
+
+/// Checks `p` against the physical domains the layout's spec declares (`positive`,
+/// `nonnegative`, finite), naming the first offending parameter. The spec in
+/// [`crate::gear`] is the one place these domains are written.
+pub fn check_domains(p: &GearParams, layout: Layout) -> Result<(), String> {
+    match layout {
+        Layout::Default => generated_params!(Fokker100DefaultParams, p).validate(),
+        Layout::S1 => generated_params!(Fokker100S1Params, p).validate(),
+        Layout::S2 => generated_params!(Fokker100S2Params, p, b).validate(),
+    }
+    .map_err(|e| match e {
+        // The CLI's wording: names in single quotes, physical meaning stated.
+        ParamError::NotPositive { name, value } => {
+            format!("parameter '{name}' must be positive (its physical domain), got {value:e}")
+        }
+        ParamError::Negative { name, value } => {
+            format!("parameter '{name}' must be nonnegative (its physical domain), got {value:e}")
+        }
+        other => other.to_string(),
+    })
 }
 
 /// A concrete gear model that can be rebuilt from parameters (for sweeps over a parameter,

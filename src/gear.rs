@@ -27,9 +27,12 @@
 //! is `tau1 = 452.39`. Device defaults: the default damper (k = 1.85e5 N m/rad,
 //! c = 7.40e3 N m s/rad) for [`Fokker100Default`] and [`Fokker100S1`] (S1 is the same
 //! topology, to be optimised); the paper's reported S2 optimum (k = 2.90e6, c = 1.50e4,
-//! b = 318.71 kg m²) for [`Fokker100S2`]. Positivity is required of I_psi_tot, I_phi, m_f,
-//! r, sigma, V and F_z0, and of c (Default, S1: it divides ε̇) or b (S2: the inerter is ε's
-//! only inertia).
+//! b = 318.71 kg m²) for [`Fokker100S2`]. Physical domains, checked at construction by name:
+//! masses, inertias, stiffnesses, tyre slopes, lengths r, σ, s, τ₁, V and F_z0 are `positive`;
+//! the half contact length a, the structural dampers, ζ and the device's k (and c of S2) are
+//! `nonnegative` (a passive device); c of Default and S1 is `positive` (it divides ε̇) and b of
+//! S2 too (the inerter is ε's only inertia). Only the trail e and the mode shape f_a, f_a1 may
+//! take either sign.
 
 /// Writes the Fokker 100 spec with the given device parameters and device network.
 macro_rules! fokker100 {
@@ -45,27 +48,27 @@ macro_rules! fokker100 {
 
             params {
                 I_psi_tot = 72.2315939306741 [kg m^2] positive "total torsional-yaw moment of inertia",
-                m1 = 578.9498055237244 [kg] "unsprung mass",
+                m1 = 578.9498055237244 [kg] positive "unsprung mass",
                 e = 0.02874251606728535 [m] "mechanical trail",
-                s = 0.6428572012080882 [m] "distance between the two wheels",
+                s = 0.6428572012080882 [m] positive "distance between the two wheels",
                 f_a = 1.0 [-] "lateral mode shape at the bottom of the leg",
                 f_a1 = 1.4591492732145386 [1/m] "slope of the lateral mode shape (f_a')",
                 I_phi = 47.00753974592669 [kg m^2] positive "torsional-roll moment of inertia",
                 m_f = 312.0948735740018 [kg] positive "modal mass of the hanging gear",
-                I_yb = 11.139723950199873 [kg m^2] "polar moment of inertia of wheel, tyre and brake",
+                I_yb = 11.139723950199873 [kg m^2] positive "polar moment of inertia of wheel, tyre and brake",
                 r = 0.4352122184211337 [m] positive "loaded tyre radius",
-                C_Fa = 2201717.222391141 [N/rad] "lateral force slope per tyre",
-                C_Ma = 11034.458005578434 [N m/rad] "aligning moment slope per tyre",
+                C_Fa = 2201717.222391141 [N/rad] positive "lateral force slope per tyre",
+                C_Ma = 11034.458005578434 [N m/rad] positive "aligning moment slope per tyre",
                 sigma = 0.3732179389176278 [m] positive "relaxation length",
-                a = 0.15774941111723714 [m] "half contact length",
+                a = 0.15774941111723714 [m] nonnegative "half contact length",
                 F_z0 = 80044.53702872769 [N] positive "static vertical load per tyre",
-                c_psi = 1.06e3 [N m s/rad] "torsional-yaw damping",
-                c_phi = 540.0 [N m s/rad] "torsional-roll damping",
-                k_v = 8.64e5 [N/m] "vertical stiffness of one shock strut",
-                k_psi = 6.45e5 [N m/rad] "structural torsional stiffness between the sliding member and the device",
-                k_phi = 2.15e6 [N m/rad] "torsional-roll stiffness",
-                tau1 = 72.0 [rad/s] "lateral natural frequency (angular; Table 1 prints 72.0 Hz, see the module docs)",
-                zeta_n = 0.05 [-] "damping ratio of the lateral mode",
+                c_psi = 1.06e3 [N m s/rad] nonnegative "torsional-yaw damping",
+                c_phi = 540.0 [N m s/rad] nonnegative "torsional-roll damping",
+                k_v = 8.64e5 [N/m] positive "vertical stiffness of one shock strut",
+                k_psi = 6.45e5 [N m/rad] positive "structural torsional stiffness between the sliding member and the device",
+                k_phi = 2.15e6 [N m/rad] positive "torsional-roll stiffness",
+                tau1 = 72.0 [rad/s] positive "lateral natural frequency (angular; Table 1 prints 72.0 Hz, see the module docs)",
+                zeta_n = 0.05 [-] nonnegative "damping ratio of the lateral mode",
                 V = 50.0 [m/s] positive "forward speed",
                 $($device_params)*
                 Omega := V / r [rad/s] "wheel spin rate",
@@ -113,7 +116,7 @@ fokker100! {
     /// k = 1.85e5 N m/rad, c = 7.40e3 N m s/rad (MODEL.md). 8 states.
     Fokker100Default,
     device_params {
-        k = 1.85e5 [N m/rad] "device stiffness",
+        k = 1.85e5 [N m/rad] nonnegative "device stiffness",
         c = 7.40e3 [N m s/rad] positive "device damping",
     }
     device { spring(k) | damper(c) }
@@ -124,7 +127,7 @@ fokker100! {
     /// study optimises); defaults are the default damper's. 8 states.
     Fokker100S1,
     device_params {
-        k = 1.85e5 [N m/rad] "device stiffness",
+        k = 1.85e5 [N m/rad] nonnegative "device stiffness",
         c = 7.40e3 [N m s/rad] positive "device damping",
     }
     device { spring(k) | damper(c) }
@@ -135,8 +138,8 @@ fokker100! {
     /// k = 2.90e6 N m/rad, c = 1.50e4 N m s/rad, b = 318.71 kg m². 9 states.
     Fokker100S2,
     device_params {
-        k = 2.90e6 [N m/rad] "device stiffness",
-        c = 1.50e4 [N m s/rad] "device damping",
+        k = 2.90e6 [N m/rad] nonnegative "device stiffness",
+        c = 1.50e4 [N m s/rad] nonnegative "device damping",
         b = 318.71 [kg m^2] positive "device inertance",
     }
     device { spring(k) | damper(c) | inerter(b) }
