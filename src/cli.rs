@@ -54,7 +54,8 @@ pub struct ParamArgs {
     #[arg(
         long = "band-ref",
         value_name = "paper|computed|RAD",
-        default_value = "paper"
+        default_value = "paper",
+        allow_hyphen_values = true
     )]
     pub band_ref: String,
 }
@@ -91,6 +92,10 @@ pub struct SimulateArgs {
     /// Integration method.
     #[arg(long, value_enum, default_value = "exact")]
     pub method: MethodArg,
+    /// Accept a DP5/RK4 run that stopped early (step-size underflow, divergence, step
+    /// budget): its metrics are printed marked PARTIAL with exit code 0 instead of 2.
+    #[arg(long = "allow-partial")]
+    pub allow_partial: bool,
 }
 
 /// How a response is computed.
@@ -112,10 +117,21 @@ pub struct OptimiseArgs {
     pub layout: LayoutArg,
     /// Also restrict the second peak (the paper's †): with no value, to the second peak of the
     /// paper's reported † device on this gear; with a value, to that bound in rad.
-    #[arg(long = "second-peak", value_name = "RAD", num_args = 0..=1, default_missing_value = "paper")]
+    #[arg(
+        long = "second-peak",
+        value_name = "RAD",
+        num_args = 0..=1,
+        default_missing_value = "paper",
+        allow_negative_numbers = true
+    )]
     pub second_peak: Option<String>,
     /// Settling-time limit [s].
-    #[arg(long = "t-settle-max", value_name = "S", default_value_t = crate::paper::T_SETTLE_MAX)]
+    #[arg(
+        long = "t-settle-max",
+        value_name = "S",
+        default_value_t = crate::paper::T_SETTLE_MAX,
+        allow_negative_numbers = true
+    )]
     pub t_settle_max: f64,
     /// Parameter options.
     #[command(flatten)]
@@ -132,7 +148,12 @@ pub struct StabilityArgs {
     #[arg(long, value_enum, default_value = "default")]
     pub layout: LayoutArg,
     /// Speed range searched for the critical speed [m/s], as A:B.
-    #[arg(long = "speed-range", value_name = "A:B", default_value = "1:150")]
+    #[arg(
+        long = "speed-range",
+        value_name = "A:B",
+        default_value = "1:150",
+        allow_hyphen_values = true
+    )]
     pub speed_range: String,
     /// Parameter options.
     #[command(flatten)]

@@ -1,6 +1,18 @@
 //! The subcommands of the `shimmy` CLI, as library functions (so tests can call them).
 //!
 //! Every failure is a [`CliError`]: one line for the user, exit code 2 from `main`.
+//!
+//! Parameters are checked before any work: the physical domains the spec declares
+//! ([`fokker::check_domains`]), the layout's names (`b` only for S2), and the scale of the state
+//! matrix ([`solver::guard::check_matrix_scale`]: no entry beyond 1e±100, where nalgebra's
+//! balancing and exponentiation stop being reliable). A scale failure is attributed to
+//! parameters by resetting each one the user changed to its default, one at a time: those whose
+//! reset alone brings A back into range are named; if no single reset does, every changed
+//! parameter of extreme magnitude (beyond 1e±20), or else every changed one, is named.
+//!
+//! Results that are not what was asked for exit with code 2 too, after printing them marked:
+//! a DP5/RK4 run that stopped early (PARTIAL, unless `--allow-partial`) and an optimisation that
+//! found no feasible device (INFEASIBLE on the first line).
 
 use crate::calibration::{self, CalibrationSettings};
 use crate::cli::{
@@ -8,11 +20,13 @@ use crate::cli::{
     StabilityArgs,
 };
 use crate::device_opt::{self, Device, DeviceOptSettings};
-use crate::experiment::{BandReference, Experiment};
+use crate::experiment::{BandReference, Experiment, ExperimentError};
+use crate::fokker;
 use crate::hand::{GearParams, Layout};
 use crate::paper::Case;
 use crate::params_io;
 use crate::study;
+use nalgebra::SMatrix;
 use serde_json::json;
 use solver::integrate::{Dp5Settings, Rk4Settings};
 use solver::metrics::Method;
@@ -70,14 +84,148 @@ pub fn gear_params(args: &ParamArgs, layout: Layout) -> Result<GearParams, CliEr
     };
     let sets = params_io::parse_sets(&args.set, &known).map_err(CliError::msg)?;
     params_io::apply_overrides(&mut values, &sets);
+    if !layout.has_inerter() && values.iter().any(|(n, _)| n == "b") {
+        return Err(CliError(format!(
+            "parameter 'b' (inertance) is not in layout '{layout}': its device has no inerter (use --layout s2)"
+        )));
+    }
     for (name, value) in values {
         // Every name was checked against `known` by params_io.
         if !p.set(&name, value) {
             return Err(CliError(format!("unknown parameter '{name}'")));
         }
     }
+    fokker::check_domains(&p, layout).map_err(CliError)?;
     p.validate(layout).map_err(CliError::msg)?;
+    check_scale(&p, layout, "")?;
     Ok(p)
+}
+
+/// The scale guard's verdict on the state matrix of `p` (`None`: computable).
+fn scale_error(p: &GearParams, layout: Layout) -> Option<String> {
+    let a = match crate::hand::state_matrix(p, layout) {
+        Ok(a) => a,
+        Err(e) => return Some(e.to_string()),
+    };
+    let verdict = match layout {
+        Layout::Default | Layout::S1 => solver::guard::check_matrix_scale(
+            &SMatrix::<f64, 8, 8>::from_iterator(a.iter().copied()),
+        ),
+        Layout::S2 => solver::guard::check_matrix_scale(&SMatrix::<f64, 9, 9>::from_iterator(
+            a.iter().copied(),
+        )),
+    };
+    verdict.err().map(|e| e.to_string())
+}
+
+/// Why exact propagation of `p` would be too slow (`None`: within [`EXACT_STEP_BUDGET`]).
+fn step_budget_error(p: &GearParams, layout: Layout) -> Option<String> {
+    let mut b = crate::hand::state_matrix(p, layout).ok()?;
+    // Exact propagation takes window · ‖B‖₁ steps (B: A balanced, θ_max = 1 per step); past
+    // the budget a run takes seconds, and the modes it would resolve are far above any gear's.
+    // Balancing terminates here: the scale check has passed.
+    nalgebra::linalg::balancing::balance_parlett_reinsch(&mut b);
+    let norm = b
+        .column_iter()
+        .map(|c| c.iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let steps = solver::metrics::PAPER_WINDOW * norm;
+    (steps > EXACT_STEP_BUDGET).then(|| {
+        format!(
+            "its fastest dynamics (balanced norm {norm:.3e} 1/s) need {steps:.2e} exact steps over the window, above the budget {EXACT_STEP_BUDGET:e}"
+        )
+    })
+}
+
+/// Refuses parameters whose exact propagation would exceed [`EXACT_STEP_BUDGET`], naming the
+/// parameters responsible (commands that propagate exactly call it; DP5/RK4 have their own
+/// step bounds and report a partial run instead).
+pub fn check_step_budget(p: &GearParams, layout: Layout) -> Result<(), CliError> {
+    match step_budget_error(p, layout) {
+        None => Ok(()),
+        Some(why) => Err(blame_by(p, layout, &why, "", |q| {
+            step_budget_error(q, layout).is_some()
+        })),
+    }
+}
+
+/// Exact steps a command may spend on one response: 5e5 steps resolve modes up to about
+/// 1e6 1/s over the 0.5 s window (a real gear's fastest are below 1e4 1/s) and take well
+/// under a second; beyond it a run would take many seconds.
+pub const EXACT_STEP_BUDGET: f64 = 5e5;
+
+/// Refuses parameters whose state matrix is out of the computable range, naming the
+/// parameters responsible (see the module docs); `context` prefixes the message.
+pub fn check_scale(p: &GearParams, layout: Layout, context: &str) -> Result<(), CliError> {
+    match scale_error(p, layout) {
+        None => Ok(()),
+        Some(why) => Err(blame(p, layout, &why, context)),
+    }
+}
+
+/// The error for a state matrix out of range (`why`), naming the parameters responsible.
+fn blame(p: &GearParams, layout: Layout, why: &str, context: &str) -> CliError {
+    blame_by(p, layout, why, context, |q| {
+        scale_error(q, layout).is_some()
+    })
+}
+
+/// The error `why`, naming the changed parameters whose reset alone makes `fails` false.
+fn blame_by(
+    p: &GearParams,
+    layout: Layout,
+    why: &str,
+    context: &str,
+    fails: impl Fn(&GearParams) -> bool,
+) -> CliError {
+    let base = layout_device(layout).fitted_to(&GearParams::default());
+    let changed: Vec<(&str, f64, f64)> = p
+        .values()
+        .into_iter()
+        .filter_map(|(n, v)| base.get(n).filter(|d| *d != v).map(|d| (n, v, d)))
+        .collect();
+    let mut named: Vec<(&str, f64)> = changed
+        .iter()
+        .filter(|(n, _, d)| {
+            let mut q = *p;
+            q.set(n, *d);
+            !fails(&q)
+        })
+        .map(|(n, v, _)| (*n, *v))
+        .collect();
+    if named.is_empty() {
+        named = changed
+            .iter()
+            .filter(|(_, v, _)| *v != 0.0 && !(1e-20..=1e20).contains(&v.abs()))
+            .map(|(n, v, _)| (*n, *v))
+            .collect();
+    }
+    if named.is_empty() {
+        named = changed.iter().map(|(n, v, _)| (*n, *v)).collect();
+    }
+    let list = named
+        .iter()
+        .map(|(n, v)| format!("'{n}' = {v:e}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let who = match named.len() {
+        0 => "the parameters".to_string(),
+        1 => format!("parameter {list}"),
+        _ => format!("parameters {list}"),
+    };
+    CliError(format!(
+        "{context}{who} out of the range the model can be computed in ({why})"
+    ))
+}
+
+/// A number for text output: plain decimals for ordinary magnitudes, scientific notation
+/// beyond them (never a 300-digit decimal).
+pub fn num(v: f64, decimals: usize) -> String {
+    if v == 0.0 || (1e-4..1e7).contains(&v.abs()) {
+        format!("{v:.decimals$}")
+    } else {
+        format!("{v:.4e}")
+    }
 }
 
 /// The experiment the parameter options ask for.
@@ -126,9 +274,19 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
         method: method(a.method),
         ..experiment(&a.params)?
     };
-    let m = exp.evaluate(&p, layout).map_err(CliError::msg)?;
-    let scan =
-        study::stability_scan(&p, layout, (p.V * 0.999, p.V * 1.001)).map_err(CliError::msg)?;
+    if a.method == MethodArg::Exact {
+        check_step_budget(&p, layout)?;
+    }
+    let m = exp
+        .evaluate(&p, layout)
+        .map_err(|e| diverging_wording(e, &p, layout))?;
+    let status = if m.is_complete() {
+        "complete".to_string()
+    } else {
+        format!("PARTIAL: {}", m.status)
+    };
+    let scan = study::stability_scan(&p, layout, (p.V * 0.999, p.V * 1.001))
+        .map_err(|e| diverging_wording(ExperimentError::Params(e.to_string()), &p, layout))?;
     if let Some(path) = &a.csv {
         let h = exp
             .time_history(&p, layout, study::HISTORY_SAMPLES)
@@ -148,9 +306,12 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
                 "second_peak": m.second_peak,
                 "lambda_max": m.lambda_max,
                 "v1_max": m.v1_max,
+                "status": if m.is_complete() { "complete" } else { "partial" },
+                "status_detail": m.status.to_string(),
+                "t_reached": m.status.stopped_at(),
                 "eigenvalues": scan.eigenvalues,
             }),
-        )
+        )?;
     } else {
         write_line(
             out,
@@ -165,21 +326,32 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
                 }
             ),
         )?;
+        write_line(out, &format!("status      {status}"))?;
         write_line(
             out,
-            &format!("psi_peak    {:.6} rad at {:.4} s", m.psi_peak, m.t_psi_peak),
+            &format!(
+                "psi_peak    {} rad at {} s",
+                num(m.psi_peak, 6),
+                num(m.t_psi_peak, 4)
+            ),
         )?;
         write_line(
             out,
             &format!(
-                "t_settle    {} (band ±{:.5} rad)",
-                m.t_settle
-                    .map_or("not settled in the window".into(), |t| format!("{t:.5} s")),
-                m.band
+                "t_settle    {} (band ±{} rad)",
+                match (m.is_complete(), m.t_settle) {
+                    (false, _) => "unknown (the run stopped early)".to_string(),
+                    (true, None) => "not settled in the window".to_string(),
+                    (true, Some(t)) => format!("{t:.5} s"),
+                },
+                num(m.band, 5)
             ),
         )?;
-        write_line(out, &format!("second peak {:.6} rad", m.second_peak))?;
-        write_line(out, &format!("lambda_max  {:.3} %", 100.0 * m.lambda_max))?;
+        write_line(out, &format!("second peak {} rad", num(m.second_peak, 6)))?;
+        write_line(
+            out,
+            &format!("lambda_max  {} %", num(100.0 * m.lambda_max, 3)),
+        )?;
         let max_re = scan
             .eigenvalues
             .iter()
@@ -188,11 +360,49 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
         write_line(
             out,
             &format!(
-                "max Re(eigenvalue) {max_re:.3} 1/s ({})",
+                "max Re(eigenvalue) {} 1/s ({})",
+                num(max_re, 3),
                 if max_re < 0.0 { "stable" } else { "UNSTABLE" }
             ),
-        )
+        )?;
     }
+    if m.is_complete() || a.allow_partial {
+        Ok(())
+    } else {
+        Err(CliError(format!(
+            "the integration {} (pass --allow-partial to accept it, or use --method exact)",
+            m.status
+        )))
+    }
+}
+
+/// A solver failure on a response, worded for the user: a non-finite state of a gear whose
+/// eigenvalues say it is unstable is the instability itself, not an internal fault.
+fn diverging_wording(e: ExperimentError, p: &GearParams, layout: Layout) -> CliError {
+    // `text` is dropped below when the eigenvalues explain it better.
+    let text = e.to_string();
+    // The generated model's matrix can leave the range where the reference's (checked up
+    // front) did not, near the limits; the error still names the parameters.
+    if text.contains("state matrix") {
+        return blame(p, layout, &text, "");
+    }
+    if text.contains("not finite") || text.contains("without bound") {
+        if let Ok(scan) = study::stability_scan(p, layout, (p.V * 0.999, p.V * 1.001)) {
+            let max_re = scan
+                .eigenvalues
+                .iter()
+                .map(|z| z[0])
+                .fold(f64::NEG_INFINITY, f64::max);
+            if max_re >= 0.0 {
+                return CliError(format!(
+                    "the gear is unstable for these parameters (max Re(eigenvalue) = {} 1/s): \
+                     its response grows past what can be computed",
+                    num(max_re, 3)
+                ));
+            }
+        }
+    }
+    CliError(text)
 }
 
 /// `shimmy optimise`.
@@ -204,6 +414,7 @@ pub fn optimise(a: &OptimiseArgs, out: &mut dyn Write) -> Result<(), CliError> {
         ));
     }
     let gear = gear_params(&a.params, layout)?;
+    check_step_budget(&gear, layout)?;
     let exp = experiment(&a.params)?;
     if !(a.t_settle_max.is_finite() && a.t_settle_max > 0.0) {
         return Err(CliError(format!(
@@ -239,18 +450,27 @@ pub fn optimise(a: &OptimiseArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let start = study::paper_device(Case::Default);
     let r = device_opt::optimise_device(&gear, layout, start, &exp, &settings)
         .map_err(CliError::msg)?;
+    let constraints = format!(
+        "t_settle <= {} s{}",
+        num(a.t_settle_max, 5),
+        bound.map_or(String::new(), |b| format!(
+            ", second peak <= {} rad",
+            num(b, 6)
+        ))
+    );
     if a.json {
         print_json(
             out,
             &json!({
                 "layout": layout.name(),
+                "status": if r.feasible { "feasible" } else { "infeasible" },
+                "feasible": r.feasible,
                 "k": r.device.k, "c": r.device.c, "b": r.device.b,
                 "psi_peak": r.metrics.psi_peak,
                 "t_settle": r.metrics.t_settle,
                 "second_peak": r.metrics.second_peak,
                 "second_peak_bound": bound,
                 "t_settle_max": a.t_settle_max,
-                "feasible": r.feasible,
                 "evaluations": r.evaluations,
                 "stages": r.stages.iter().map(|s| json!({
                     "name": s.name, "k": s.device.k, "c": s.device.c, "b": s.device.b,
@@ -258,21 +478,38 @@ pub fn optimise(a: &OptimiseArgs, out: &mut dyn Write) -> Result<(), CliError> {
                     "evaluations": s.evaluations, "status": s.status,
                 })).collect::<Vec<_>>(),
             }),
-        )
+        )?;
     } else {
+        if !r.feasible {
+            write_line(
+                out,
+                &format!(
+                    "INFEASIBLE ({layout}): no device met {constraints}; the best point found is not an optimum"
+                ),
+            )?;
+        }
         for s in &r.stages {
             write_line(
                 out,
                 &format!(
-                    "{:15} psi_peak {:.6} rad  violation {:.2e}  {:4} evaluations  {}",
-                    s.name, s.psi_peak, s.max_violation, s.evaluations, s.status
+                    "{:15} psi_peak {} rad  violation {:.2e}  {:4} evaluations  {}",
+                    s.name,
+                    num(s.psi_peak, 6),
+                    s.max_violation,
+                    s.evaluations,
+                    s.status
                 ),
             )?;
         }
         write_line(
             out,
             &format!(
-                "optimum ({}): k = {:.4e}, c = {:.4e}{}",
+                "{} ({}): k = {:.4e}, c = {:.4e}{}",
+                if r.feasible {
+                    "optimum"
+                } else {
+                    "least-violating point (INFEASIBLE)"
+                },
                 layout,
                 r.device.k,
                 r.device.c,
@@ -286,20 +523,26 @@ pub fn optimise(a: &OptimiseArgs, out: &mut dyn Write) -> Result<(), CliError> {
         write_line(
             out,
             &format!(
-                "psi_peak {:.6} rad, t_settle {}, second peak {:.6} rad{}; {}",
-                r.metrics.psi_peak,
+                "psi_peak {} rad, t_settle {}, second peak {} rad; {}",
+                num(r.metrics.psi_peak, 6),
                 r.metrics
                     .t_settle
                     .map_or("not settled".into(), |t| format!("{t:.5} s")),
-                r.metrics.second_peak,
-                bound.map_or(String::new(), |b| format!(" (bound {b:.6})")),
+                num(r.metrics.second_peak, 6),
                 if r.feasible {
-                    "feasible"
+                    format!("feasible ({constraints})")
                 } else {
-                    "INFEASIBLE: no point met the constraints"
+                    format!("INFEASIBLE: violates {constraints}")
                 }
             ),
-        )
+        )?;
+    }
+    if r.feasible {
+        Ok(())
+    } else {
+        Err(CliError(format!(
+            "INFEASIBLE: no {layout} device met {constraints} (the printed point is not an optimum)"
+        )))
     }
 }
 
@@ -307,7 +550,7 @@ pub fn optimise(a: &OptimiseArgs, out: &mut dyn Write) -> Result<(), CliError> {
 pub fn speed_range(text: &str) -> Result<(f64, f64), CliError> {
     let bad = || {
         CliError(format!(
-            "--speed-range '{text}' is not A:B with 0 < A < B (m/s)"
+            "--speed-range '{text}' is not A:B with 0 < A < B (two positive speeds in m/s)"
         ))
     };
     let (a, b) = text.split_once(':').ok_or_else(bad)?;
@@ -327,7 +570,12 @@ pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<(), CliError>
     let layout = layout(a.layout);
     let gear = gear_params(&a.params, layout)?;
     let range = speed_range(&a.speed_range)?;
-    let scan = study::stability_scan(&gear, layout, range).map_err(CliError::msg)?;
+    for (end, v) in [("lower", range.0), ("upper", range.1)] {
+        let at = GearParams { V: v, ..gear };
+        check_scale(&at, layout, &format!("--speed-range {end} end {v:e} m/s: "))?;
+    }
+    let scan = study::stability_scan(&gear, layout, range)
+        .map_err(|e| diverging_wording(ExperimentError::Params(e.to_string()), &gear, layout))?;
     if a.json {
         print_json(
             out,
@@ -342,19 +590,29 @@ pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<(), CliError>
             }),
         )
     } else {
-        write_line(out, &format!("modes at V = {} m/s ({layout}):", gear.V))?;
+        write_line(
+            out,
+            &format!("modes at V = {} m/s ({layout}):", num(gear.V, 3)),
+        )?;
         for md in &scan.modes {
             write_line(
                 out,
                 &format!(
-                    "  {:9.3} Hz   damping ratio {:8.4}   Re {:10.3} 1/s",
-                    md.frequency_hz, md.damping_ratio, md.real_part
+                    "  {:>9} Hz   damping ratio {:>8}   Re {:>10} 1/s",
+                    num(md.frequency_hz, 3),
+                    num(md.damping_ratio, 4),
+                    num(md.real_part, 3)
                 ),
             )?;
         }
         write_line(
             out,
-            &format!("speed range {}..{} m/s: {}", range.0, range.1, scan.status),
+            &format!(
+                "speed range {}..{} m/s: {}",
+                num(range.0, 3),
+                num(range.1, 3),
+                scan.status
+            ),
         )
     }
 }

@@ -15,6 +15,7 @@ use crate::fokker::{self, Backend};
 use crate::hand::{GearParams, Layout};
 use crate::paper;
 use nalgebra::SVector;
+use solver::integrate::IntegrationStatus;
 use solver::metrics::{
     self, Method, PAPER_BAND_FRACTION, PAPER_INITIAL_ALPHA, PAPER_WINDOW, ResponseMetrics,
     ResponseSpec,
@@ -91,8 +92,18 @@ pub struct Metrics {
     pub second_peak: f64,
     /// Λ_max as a fraction (0.1753 = 17.53 %).
     pub lambda_max: f64,
-    /// max |v₁| = max σ |α| [m].
+    /// max |v₁| = max σ |α| (m).
     pub v1_max: f64,
+    /// How the runs ended: the first of the three (ψ, Λ, v₁) that stopped early, else
+    /// complete. Metrics of a partial run cover only `[0, status.stopped_at()]`.
+    pub status: IntegrationStatus,
+}
+
+impl Metrics {
+    /// Whether every run covered the whole window (always so for exact propagation).
+    pub fn is_complete(&self) -> bool {
+        self.status.is_complete()
+    }
 }
 
 impl Experiment {
@@ -162,6 +173,10 @@ impl Experiment {
             second_peak: psi.second_peak,
             lambda_max: lambda.peak,
             v1_max: v1.peak,
+            status: [psi.status, lambda.status, v1.status]
+                .into_iter()
+                .find(|s| !s.is_complete())
+                .unwrap_or(IntegrationStatus::Completed),
         })
     }
 

@@ -240,7 +240,9 @@ pub fn load_file<K: AsRef<str>>(path: &Path, known: &[K]) -> Result<ParamList, P
         path: path.to_path_buf(),
         source,
     })?;
-    parse_str(&text, detect_format(path, &text), path, known)
+    // A UTF-8 byte-order mark (as some Windows editors write) is not part of the content.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
+    parse_str(text, detect_format(path, text), path, known)
 }
 
 /// Parses the text of a parameter file; `path` is used only in error messages.
@@ -691,7 +693,17 @@ fn json_entries(file: &SourceText<'_>) -> Result<Entries, ParamsError> {
             found: json_kind(file.text.as_bytes().get(root_offset).copied()).to_string(),
         });
     };
-    let params = root.iter().find(|e| e.key == PARAMS_TABLE && e.is_object);
+    let mut tables = root.iter().filter(|e| e.key == PARAMS_TABLE);
+    let params = tables.next();
+    // serde_json (and most readers) would keep the last of two `params` objects silently.
+    if let (Some(first), Some(second)) = (params, tables.next()) {
+        return Err(ParamsError::Duplicate {
+            location: file.location(second.key_start),
+            name: PARAMS_TABLE.to_string(),
+            first: file.location(first.key_start),
+        });
+    }
+    let params = params.filter(|e| e.is_object);
     let (members, outside) = match params {
         Some(p) => {
             let mut inner = JsonScanner {

@@ -17,25 +17,41 @@ use std::path::Path;
 use std::time::Instant;
 
 /// Runs `shimmy reproduce`.
+///
+/// Output is atomic: every file is written into a fresh folder beside `--out` (created before
+/// any work, so an unwritable destination fails at once), which then replaces `--out` by
+/// renames; a failure part-way removes the new folder and leaves the old `--out` untouched.
 pub fn run(args: &ReproduceArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let start = Instant::now();
     let gear = commands::gear_params(&args.params, Layout::Default)?;
+    commands::check_step_budget(&gear, Layout::Default)?;
     let exp = commands::experiment(&args.params)?;
+    let staging = Staging::create(&args.out)?;
     let quiet = args.quiet;
     let mut progress = |what: &str| {
         if !quiet {
             eprintln!("[{:6.2} s] {what}", start.elapsed().as_secs_f64());
         }
     };
-    let results = study::reproduce(&gear, &exp, &mut progress).map_err(CliError::msg)?;
-    progress("writing results");
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| CliError(format!("cannot create {}: {e}", args.out.display())))?;
-    write_json(&results, &gear, &args.out.join("results.json"))?;
-    for (name, _, h) in &results.histories {
-        write_csv_with_v1(h, &gear, &args.out.join(format!("history_{name}.csv")))?;
-    }
-    write_figures(&results, &gear, &args.out)?;
+    let written = (|| {
+        let results = study::reproduce(&gear, &exp, &mut progress).map_err(CliError::msg)?;
+        progress("writing results");
+        let dir = staging.dir.as_path();
+        write_json(&results, &gear, &dir.join("results.json"))?;
+        for (name, _, h) in &results.histories {
+            write_csv_with_v1(h, &gear, &dir.join(format!("history_{name}.csv")))?;
+        }
+        write_figures(&results, &gear, dir)?;
+        Ok::<_, CliError>(results)
+    })();
+    let results = match written {
+        Ok(r) => r,
+        Err(e) => {
+            staging.abandon();
+            return Err(e);
+        }
+    };
+    staging.commit()?;
     print_tables(&results, out)?;
     writeln!(
         out,
@@ -44,6 +60,74 @@ pub fn run(args: &ReproduceArgs, out: &mut dyn Write) -> Result<(), CliError> {
         start.elapsed().as_secs_f64()
     )
     .map_err(CliError::msg)
+}
+
+/// A temporary output folder beside the destination, renamed into place by [`Staging::commit`].
+struct Staging {
+    dir: std::path::PathBuf,
+    dest: std::path::PathBuf,
+}
+
+impl Staging {
+    fn create(dest: &Path) -> Result<Self, CliError> {
+        let cannot =
+            |e: std::io::Error| CliError(format!("cannot write to {}: {e}", dest.display()));
+        if dest.exists() && !dest.is_dir() {
+            return Err(CliError(format!(
+                "cannot write to {}: it exists and is not a folder",
+                dest.display()
+            )));
+        }
+        let name = dest
+            .file_name()
+            .ok_or_else(|| CliError(format!("--out {} names no folder", dest.display())))?
+            .to_string_lossy()
+            .into_owned();
+        let parent = match dest.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => std::path::PathBuf::from("."),
+        };
+        std::fs::create_dir_all(&parent).map_err(cannot)?;
+        let dir = parent.join(format!(".{name}.partial-{}", std::process::id()));
+        if dir.exists() {
+            std::fs::remove_dir_all(&dir).map_err(cannot)?;
+        }
+        std::fs::create_dir(&dir).map_err(cannot)?;
+        Ok(Staging {
+            dir,
+            dest: dest.to_path_buf(),
+        })
+    }
+
+    /// Removes the temporary folder (after a failure); the destination is untouched.
+    fn abandon(self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+
+    /// Moves the old destination aside, renames the new folder into place, removes the old.
+    fn commit(self) -> Result<(), CliError> {
+        let fail = |e: std::io::Error| {
+            CliError(format!(
+                "cannot move the results into {}: {e}",
+                self.dest.display()
+            ))
+        };
+        let old = self.dir.with_extension("old");
+        if self.dest.exists() {
+            if let Err(e) = std::fs::rename(&self.dest, &old) {
+                let _ = std::fs::remove_dir_all(&self.dir);
+                return Err(fail(e));
+            }
+        }
+        if let Err(e) = std::fs::rename(&self.dir, &self.dest) {
+            // Put the old results back rather than leave no folder.
+            let _ = std::fs::rename(&old, &self.dest);
+            let _ = std::fs::remove_dir_all(&self.dir);
+            return Err(fail(e));
+        }
+        let _ = std::fs::remove_dir_all(&old);
+        Ok(())
+    }
 }
 
 fn case(r: &StudyResults, c: Case) -> &CaseResult {
@@ -60,7 +144,12 @@ fn row(c: &CaseResult) -> CaseRow {
         }
     };
     CaseRow {
-        case: c.label.to_string(),
+        // An infeasible case's device is the least-violating point found, not an optimum.
+        case: if c.feasible {
+            c.label.to_string()
+        } else {
+            format!("{} INFEASIBLE", c.label)
+        },
         psi_peak: Pair::new(c.psi_peak, c.paper.psi_peak),
         t_settle: Pair {
             ours: c.t_settle,
@@ -88,6 +177,7 @@ fn print_tables(r: &StudyResults, out: &mut dyn Write) -> Result<(), CliError> {
     let mut devices = CaseTable::new("The paper's devices evaluated on our gear (ours | paper)");
     for c in &r.cases {
         let mut row = row(c);
+        row.case = c.label.to_string();
         row.psi_peak.ours = Some(c.paper_device.psi_peak);
         row.t_settle.ours = c.paper_device.t_settle;
         row.improvement = Pair::default();
@@ -126,6 +216,20 @@ fn print_tables(r: &StudyResults, out: &mut dyn Write) -> Result<(), CliError> {
             ),
         ));
     writeln!(out, "{t2}\n{t3}\n{devices}\n{other}").map_err(CliError::msg)?;
+    let infeasible: Vec<&str> = r
+        .cases
+        .iter()
+        .filter(|c| !c.feasible)
+        .map(|c| c.label)
+        .collect();
+    if !infeasible.is_empty() {
+        writeln!(
+            out,
+            "INFEASIBLE: {}: no device met the constraints; the rows so marked show the least-violating point found, not an optimum",
+            infeasible.join(", ")
+        )
+        .map_err(CliError::msg)?;
+    }
     for c in &r.cases[1..] {
         writeln!(
             out,

@@ -158,6 +158,10 @@ enum Kind {
     Extreme,
     /// Must be refused: outside the domain, not finite, not a number, unknown name.
     Refused,
+    /// Either verdict may be right, so no name is demanded when one is present: zero where
+    /// physics allows ≥ 0 but the model may need > 0, or a large-but-finite magnitude
+    /// (beyond 1e±20) that can itself be the cause of a refusal.
+    Zero,
 }
 
 fn layout_has(layout: Layout, name: &str) -> bool {
@@ -177,8 +181,13 @@ fn classify(layout: Layout, name: &str, value: &str) -> Kind {
     {
         return Kind::Refused;
     }
+    if v == 0.0 && NONNEGATIVE.contains(&name) {
+        return Kind::Zero;
+    }
     if v != 0.0 && !(1e-100..=1e100).contains(&v.abs()) {
         Kind::Extreme
+    } else if v != 0.0 && !(1e-20..=1e20).contains(&v.abs()) {
+        Kind::Zero
     } else {
         Kind::Plain
     }
@@ -475,7 +484,10 @@ fn run(case: &Case) -> (Vec<String>, Result<Outcome, String>) {
         path
     });
     let args = case.args(file.as_deref());
-    let (out_path, err_path) = (dir.join(format!("case{n}.out")), dir.join(format!("case{n}.err")));
+    let (out_path, err_path) = (
+        dir.join(format!("case{n}.out")),
+        dir.join(format!("case{n}.err")),
+    );
     let start = Instant::now();
     let mut child = Command::new(env!("CARGO_BIN_EXE_shimmy"))
         .args(&args)
@@ -497,7 +509,8 @@ fn run(case: &Case) -> (Vec<String>, Result<Outcome, String>) {
         std::thread::sleep(Duration::from_millis(5));
     };
     let elapsed = start.elapsed();
-    let read = |p: &Path| String::from_utf8_lossy(&std::fs::read(p).unwrap_or_default()).into_owned();
+    let read =
+        |p: &Path| String::from_utf8_lossy(&std::fs::read(p).unwrap_or_default()).into_owned();
     let outcome = Outcome {
         code: status.and_then(|s| s.code()),
         stdout: read(&out_path),
@@ -557,17 +570,26 @@ fn check(case: &Case, o: &Outcome) -> Result<(), String> {
             if !first.starts_with("error:") || first.len() <= "error:".len() + 1 {
                 return Err(format!("exit 2 without an 'error: ...' line: {err:?}"));
             }
-            let clap_usage = err.contains("Usage:");
+            // clap's argument errors end with its standard hint; the error itself is line one.
+            let clap_usage =
+                err.contains("Usage:") || err.ends_with("For more information, try '--help'.");
             if !clap_usage && err.lines().count() != 1 {
                 return Err(format!("exit 2 with a multi-line error: {err:?}"));
             }
             // The only odd input must be named (only when the option values are plain, so
             // nothing else could have been the first error).
-            let lone = |names: &[&str]| names.len() == 1 && case.options_plain();
-            if lone(&refused) && !refused[0].is_empty() && extreme.is_empty() && !err.contains(refused[0]) {
+            let ambiguous = kinds.iter().any(|(_, k)| *k == Kind::Zero);
+            let lone = |names: &[&str]| names.len() == 1 && case.options_plain() && !ambiguous;
+            if lone(&refused)
+                && !refused[0].is_empty()
+                && extreme.is_empty()
+                && !err.contains(refused[0])
+            {
                 return Err(format!("the error does not name '{}': {err}", refused[0]));
             }
-            if refused.is_empty() && lone(&extreme) && !err.contains(extreme[0]) {
+            // A run refused as partial (a DP5/RK4 run that stopped early) is refused for that.
+            let partial = err.contains("--allow-partial");
+            if refused.is_empty() && lone(&extreme) && !partial && !err.contains(extreme[0]) {
                 return Err(format!(
                     "an extreme value of '{}' is refused without naming it: {err}",
                     extreme[0]
@@ -590,7 +612,9 @@ fn check(case: &Case, o: &Outcome) -> Result<(), String> {
                 return Err(format!("a number of more than 30 digits printed: {out}"));
             }
             let json = match &case.sub {
-                Sub::Simulate { json, .. } | Sub::Optimise { json, .. } | Sub::Stability { json, .. } => *json,
+                Sub::Simulate { json, .. }
+                | Sub::Optimise { json, .. }
+                | Sub::Stability { json, .. } => *json,
             };
             let value: Option<serde_json::Value> = if json {
                 Some(serde_json::from_str(out).map_err(|e| format!("invalid JSON ({e}): {out}"))?)
@@ -598,7 +622,10 @@ fn check(case: &Case, o: &Outcome) -> Result<(), String> {
                 None
             };
             match &case.sub {
-                Sub::Simulate { allow_partial: false, .. } => {
+                Sub::Simulate {
+                    allow_partial: false,
+                    ..
+                } => {
                     let complete = match &value {
                         Some(v) => v.get("status").and_then(|s| s.as_str()) == Some("complete"),
                         None => !out.contains("PARTIAL") && out.contains("complete"),
@@ -640,7 +667,10 @@ fn cases(base: u32) -> u32 {
 }
 
 fn shell_line(args: &[String]) -> String {
-    let quoted: Vec<String> = args.iter().map(|a| format!("'{}'", a.replace('\'', "'\\''"))).collect();
+    let quoted: Vec<String> = args
+        .iter()
+        .map(|a| format!("'{}'", a.replace('\'', "'\\''")))
+        .collect();
     format!("shimmy {}", quoted.join(" "))
 }
 
@@ -658,7 +688,8 @@ fn fuzz(test: &str, base: u32, strategy: impl Strategy<Value = Case>) {
         max_shrink_iters: 64,
         ..Config::default()
     };
-    let mut runner = TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &bytes));
+    let mut runner =
+        TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &bytes));
     // SHIMMY_FUZZ_SURVEY=1: record every failing case instead of stopping at the first, and
     // print them by kind (to list what a change breaks or fixes); the test then fails if any.
     let survey = std::env::var_os("SHIMMY_FUZZ_SURVEY").is_some();
@@ -668,7 +699,10 @@ fn fuzz(test: &str, base: u32, strategy: impl Strategy<Value = Case>) {
         let verdict = outcome.and_then(|o| check(&case, &o));
         if survey {
             if let Err(why) = &verdict {
-                failures.lock().unwrap().push((why.clone(), shell_line(&args)));
+                failures
+                    .lock()
+                    .unwrap()
+                    .push((why.clone(), shell_line(&args)));
             }
             return Ok(());
         }
@@ -676,29 +710,46 @@ fn fuzz(test: &str, base: u32, strategy: impl Strategy<Value = Case>) {
             let file = case
                 .file
                 .as_ref()
-                .map(|f| format!("\n  with the --params file ({}): {:?}", f.ext, String::from_utf8_lossy(&f.bytes)))
+                .map(|f| {
+                    format!(
+                        "\n  with the --params file ({}): {:?}",
+                        f.ext,
+                        String::from_utf8_lossy(&f.bytes)
+                    )
+                })
                 .unwrap_or_default();
             TestCaseError::fail(format!("{why}\n  rerun: {}{file}", shell_line(&args)))
         })
     });
     let failures = failures.into_inner().unwrap();
     if !failures.is_empty() {
-        let mut kinds: std::collections::BTreeMap<String, Vec<&(String, String)>> = Default::default();
+        let mut kinds: std::collections::BTreeMap<String, Vec<&(String, String)>> =
+            Default::default();
         for f in &failures {
             let kind: String = f.0.chars().take(40).collect();
             kinds.entry(kind).or_default().push(f);
         }
         for (kind, list) in &kinds {
-            eprintln!("{test}: {} x {kind}...\n    e.g. {}\n    {}", list.len(), list[0].1, list[0].0.lines().next().unwrap_or(""));
+            eprintln!(
+                "{test}: {} x {kind}...\n    e.g. {}\n    {}",
+                list.len(),
+                list[0].1,
+                list[0].0.lines().next().unwrap_or("")
+            );
         }
-        panic!("fuzz_cli::{test}: {} failing cases (SHIMMY_FUZZ_SEED={seed})", failures.len());
+        panic!(
+            "fuzz_cli::{test}: {} failing cases (SHIMMY_FUZZ_SEED={seed})",
+            failures.len()
+        );
     }
     match result {
         Ok(()) => {}
-        Err(TestError::Fail(why, _)) => panic!(
-            "fuzz_cli::{test} failed (SHIMMY_FUZZ_SEED={seed}): {why}"
-        ),
-        Err(TestError::Abort(why)) => panic!("fuzz_cli::{test} aborted (SHIMMY_FUZZ_SEED={seed}): {why}"),
+        Err(TestError::Fail(why, _)) => {
+            panic!("fuzz_cli::{test} failed (SHIMMY_FUZZ_SEED={seed}): {why}")
+        }
+        Err(TestError::Abort(why)) => {
+            panic!("fuzz_cli::{test} aborted (SHIMMY_FUZZ_SEED={seed}): {why}")
+        }
     }
 }
 
