@@ -125,7 +125,7 @@ pub struct OptimiseArgs {
         allow_negative_numbers = true
     )]
     pub second_peak: Option<String>,
-    /// Settling-time limit [s].
+    /// Settling-time limit (s).
     #[arg(
         long = "t-settle-max",
         value_name = "S",
@@ -147,7 +147,7 @@ pub struct StabilityArgs {
     /// The device layout.
     #[arg(long, value_enum, default_value = "default")]
     pub layout: LayoutArg,
-    /// Speed range searched for the critical speed [m/s], as A:B.
+    /// Speed range searched for the critical speed (m/s), as A:B.
     #[arg(
         long = "speed-range",
         value_name = "A:B",

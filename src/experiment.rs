@@ -36,9 +36,9 @@ pub enum BandReference {
 /// The experiment's settings; [`Experiment::default`] is the paper's.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Experiment {
-    /// Window end T [s]; default 0.5 s.
+    /// Window end T (s); default 0.5 s.
     pub window: f64,
-    /// Initial tyre deflection angle α(0) [rad]; default 0.1 rad.
+    /// Initial tyre deflection angle α(0) (rad); default 0.1 rad.
     pub alpha0: f64,
     /// Band half-width as a fraction of the reference amplitude; default 0.1.
     pub band_fraction: f64,
@@ -80,15 +80,15 @@ pub enum ExperimentError {
 /// The metrics of one response.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Metrics {
-    /// ψ_peak = max |ψ| [rad].
+    /// ψ_peak = max |ψ| (rad).
     pub psi_peak: f64,
-    /// Time of ψ_peak [s].
+    /// Time of ψ_peak (s).
     pub t_psi_peak: f64,
-    /// t_settle [s]; `None` if |ψ| is still outside the band at the window's end.
+    /// t_settle (s); `None` if |ψ| is still outside the band at the window's end.
     pub t_settle: Option<f64>,
-    /// The settling band's half-width [rad].
+    /// The settling band's half-width (rad).
     pub band: f64,
-    /// The second peak [rad] (0 if there is none).
+    /// The second peak (rad) (0 if there is none).
     pub second_peak: f64,
     /// Λ_max as a fraction (0.1753 = 17.53 %).
     pub lambda_max: f64,
@@ -107,7 +107,7 @@ impl Metrics {
 }
 
 impl Experiment {
-    /// The band's reference amplitude [rad] for gear parameters `p` (one default-device run
+    /// The band's reference amplitude (rad) for gear parameters `p` (one default-device run
     /// for [`BandReference::ComputedDefault`]).
     fn band_reference(&self, p: &GearParams) -> Result<f64, ExperimentError> {
         let reference = match self.band_reference {
@@ -133,7 +133,7 @@ impl Experiment {
         Ok(reference)
     }
 
-    /// The band's half-width [rad] for gear parameters `p`.
+    /// The band's half-width (rad) for gear parameters `p`.
     pub fn band(&self, p: &GearParams) -> Result<f64, ExperimentError> {
         Ok(self.band_fraction * self.band_reference(p)?)
     }
@@ -208,9 +208,9 @@ impl Experiment {
 pub struct TimeHistory {
     /// State names, in column order.
     pub names: Vec<&'static str>,
-    /// Sample times [s].
+    /// Sample times (s).
     pub t: Vec<f64>,
-    /// `states[i][j]`: state j at time t[i].
+    /// `states[i][j]`: state j at time `t[i]`.
     pub states: Vec<Vec<f64>>,
 }
 
