@@ -16,6 +16,7 @@ use crate::gear::model::{FixedLinear, GearModel, ModelError, Output, output};
 use crate::gear::{GearParams, Layout};
 use crate::paper;
 use nalgebra::SVector;
+use solver::integrate::IntegrationStatus;
 use solver::metrics::{
     self, Method, PAPER_BAND_FRACTION, PAPER_INITIAL_ALPHA, PAPER_WINDOW, ResponseMetrics,
     ResponseSpec,
@@ -97,6 +98,16 @@ pub struct Metrics {
     pub lambda_max: f64,
     /// max |v₁| = max σ |α| (m).
     pub v1_max: f64,
+    /// How the runs ended: the first of the three (ψ, Λ, v₁) that stopped early, else
+    /// complete. Metrics of a partial run cover only `[0, status.stopped_at()]`.
+    pub status: IntegrationStatus,
+}
+
+impl Metrics {
+    /// Whether every run covered the whole window (always so for exact propagation).
+    pub fn is_complete(&self) -> bool {
+        self.status.is_complete()
+    }
 }
 
 impl Experiment {
@@ -166,6 +177,10 @@ impl Experiment {
             second_peak: psi.second_peak,
             lambda_max: lambda.peak,
             v1_max: v1.peak,
+            status: [psi.status, lambda.status, v1.status]
+                .into_iter()
+                .find(|s| !s.is_complete())
+                .unwrap_or(IntegrationStatus::Completed),
         })
     }
 
@@ -199,7 +214,7 @@ pub struct TimeHistory {
     pub names: Vec<String>,
     /// Sample times (s).
     pub t: Vec<f64>,
-    /// `states[i](j)`: state j at time t(i).
+    /// `states[i][j]`: state j at time `t[i]`.
     pub states: Vec<Vec<f64>>,
 }
 
@@ -283,6 +298,11 @@ impl Experiment {
             second_peak: r[0].second_peak,
             lambda_max: r[1].peak,
             v1_max: r[2].peak,
+            status: r
+                .iter()
+                .map(|m| m.status)
+                .find(|s| !s.is_complete())
+                .unwrap_or(IntegrationStatus::Completed),
         })
     }
 
