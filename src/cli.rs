@@ -84,6 +84,14 @@ pub struct SimulateArgs {
     /// are the names in it (set them with --set). Replaces --layout.
     #[arg(long, value_name = "EXPR", conflicts_with = "layout")]
     pub device: Option<String>,
+    /// A whole model in a spec file (the `model!` syntax, the part inside the braces), derived
+    /// at run time; its parameters are the file's (set them with --set/--params). Replaces
+    /// --layout and --device.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["layout", "device"])]
+    pub spec: Option<PathBuf>,
+    /// With --spec: the coordinate whose response is measured (ψ's metrics).
+    #[arg(long, value_name = "NAME", default_value = "psi", requires = "spec")]
+    pub output: String,
     /// Parameter options.
     #[command(flatten)]
     pub params: ParamArgs,
@@ -113,17 +121,26 @@ pub enum MethodArg {
 #[derive(Debug, Args)]
 pub struct OptimiseArgs {
     /// The device layout to optimise (or give --device).
-    #[arg(long, value_enum, required_unless_present = "device")]
+    #[arg(long, value_enum, required_unless_present_any = ["device", "spec"])]
     pub layout: Option<LayoutArg>,
     /// A device given as an expression of the spec's device grammar, placed between the
     /// built-in gear's ε node and the ground, e.g. `'spring(k) | damper(c)'`; its parameters
     /// are the names in it (set them with --set). Replaces --layout.
     #[arg(long, value_name = "EXPR", conflicts_with = "layout")]
     pub device: Option<String>,
+    /// A whole model in a spec file (the `model!` syntax, the part inside the braces), derived
+    /// at run time; its parameters are the file's (set them with --set/--params). Replaces
+    /// --layout and --device.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["layout", "device"])]
+    pub spec: Option<PathBuf>,
+    /// With --spec: the coordinate whose response is measured (ψ's metrics).
+    #[arg(long, value_name = "NAME", default_value = "psi", requires = "spec")]
+    pub output: String,
     /// With --device: vary only this parameter, over LO:HI (repeatable). Default: every
     /// device parameter, over the range of the element that uses it (spring 1e3:1e8 N m/rad,
     /// damper 1e2:1e6 N m s/rad, inerter 1:1e4 kg m²), from its --set value or default.
-    #[arg(long = "vary", value_name = "NAME=LO:HI", requires = "device")]
+    /// With --spec: required (nothing in a spec file says which parameters are the device).
+    #[arg(long = "vary", value_name = "NAME=LO:HI")]
     pub vary: Vec<String>,
     /// Also restrict the second peak (the paper's †): with no value, to the second peak of the
     /// paper's reported † device on this gear; with a value, to that bound in rad.
@@ -151,9 +168,18 @@ pub struct StabilityArgs {
     /// are the names in it (set them with --set). Replaces --layout.
     #[arg(long, value_name = "EXPR", conflicts_with = "layout")]
     pub device: Option<String>,
-    /// Speed range searched for the critical speed (m/s), as A:B.
+    /// A whole model in a spec file (the `model!` syntax, the part inside the braces), derived
+    /// at run time; its parameters are the file's (set them with --set/--params). Replaces
+    /// --layout and --device.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["layout", "device"])]
+    pub spec: Option<PathBuf>,
+    /// Speed range scanned for every crossing (m/s), as A:B.
     #[arg(long = "speed-range", value_name = "A:B", default_value = "1:150")]
     pub speed_range: String,
+    /// Damping-ratio margin ζ_min in [0, 1): a speed counts as unstable where some mode's
+    /// damping ratio is below it (0: the imaginary axis).
+    #[arg(long = "min-damping", value_name = "ZETA", default_value_t = 0.0)]
+    pub min_damping: f64,
     /// Parameter options.
     #[command(flatten)]
     pub params: ParamArgs,

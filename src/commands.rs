@@ -32,7 +32,7 @@ pub fn run(command: Command, out: &mut dyn Write) -> Result<(), CliError> {
     }
 }
 
-fn method(arg: MethodArg) -> Method {
+pub(crate) fn method(arg: MethodArg) -> Method {
     match arg {
         MethodArg::Exact => Method::default(),
         MethodArg::Dp5 => Method::Dp5(Dp5Settings::default()),
@@ -41,17 +41,20 @@ fn method(arg: MethodArg) -> Method {
     }
 }
 
-fn print_json(out: &mut dyn Write, value: &serde_json::Value) -> Result<(), CliError> {
+pub(crate) fn print_json(out: &mut dyn Write, value: &serde_json::Value) -> Result<(), CliError> {
     let text = serde_json::to_string_pretty(value).map_err(CliError::msg)?;
     writeln!(out, "{text}").map_err(CliError::msg)
 }
 
-fn write_line(out: &mut dyn Write, line: &str) -> Result<(), CliError> {
+pub(crate) fn write_line(out: &mut dyn Write, line: &str) -> Result<(), CliError> {
     writeln!(out, "{line}").map_err(CliError::msg)
 }
 
 /// `shimmy simulate`.
 pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    if let Some(path) = &a.spec {
+        return crate::spec_commands::simulate(a, path, out);
+    }
     if let Some(expr) = &a.device {
         return simulate_device(a, expr, out);
     }
@@ -132,6 +135,14 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
 
 /// `shimmy optimise`.
 pub fn optimise(a: &OptimiseArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    if let Some(path) = &a.spec {
+        return crate::spec_commands::optimise(a, path, out);
+    }
+    if a.device.is_none() && !a.vary.is_empty() {
+        return Err(CliError(
+            "--vary needs --device or --spec (a layout's device parameters are fixed)".into(),
+        ));
+    }
     let layout = match (&a.device, a.layout) {
         (Some(expr), _) => return optimise_device_expr(a, expr, out),
         (None, Some(l)) => layout(l),
@@ -263,13 +274,17 @@ pub fn speed_range(text: &str) -> Result<(f64, f64), CliError> {
 
 /// `shimmy stability`.
 pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    if let Some(path) = &a.spec {
+        return crate::spec_commands::stability(a, path, out);
+    }
     if let Some(expr) = &a.device {
         return stability_device(a, expr, out);
     }
     let layout = layout(a.layout);
     let gear = gear_params(&a.params, layout)?;
     let range = speed_range(&a.speed_range)?;
-    let scan = study::stability_scan(&gear, layout, range).map_err(CliError::msg)?;
+    let margin = min_damping(a.min_damping)?;
+    let scan = study::stability_scan_margin(&gear, layout, range, margin).map_err(CliError::msg)?;
     if a.json {
         print_json(
             out,
@@ -281,6 +296,11 @@ pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<(), CliError>
                 "critical_speed": scan.critical_speed,
                 "status": scan.status,
                 "scan": { "speed": scan.speed, "max_real_part": scan.max_real_part, "min_damping_ratio": scan.min_damping_ratio },
+                "min_damping": scan.margin,
+                "unstable_intervals": scan.unstable_intervals,
+                "stable_intervals": scan.stable_intervals,
+                "crossings": scan.crossings,
+                "complete": scan.complete,
             }),
         )
     } else {
@@ -294,11 +314,46 @@ pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<(), CliError>
                 ),
             )?;
         }
+        write_scan(out, range, &scan)
+    }
+}
+
+/// Checks `--min-damping`: a damping ratio in [0, 1).
+pub fn min_damping(v: f64) -> Result<f64, CliError> {
+    if (0.0..1.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(CliError(format!(
+            "--min-damping {v} is not a damping ratio in [0, 1)"
+        )))
+    }
+}
+
+/// The scan's verdict: the stable and unstable intervals, then one line per crossing speed.
+pub fn write_scan(
+    out: &mut dyn Write,
+    range: (f64, f64),
+    scan: &study::StabilityScan,
+) -> Result<(), CliError> {
+    write_line(
+        out,
+        &format!("speed range {}..{} m/s: {}", range.0, range.1, scan.status),
+    )?;
+    for c in &scan.crossings {
         write_line(
             out,
-            &format!("speed range {}..{} m/s: {}", range.0, range.1, scan.status),
-        )
+            &format!(
+                "  crossing at {:.6} m/s ({})",
+                c.speed,
+                if c.becomes_unstable {
+                    "unstable above"
+                } else {
+                    "stable above"
+                }
+            ),
+        )?;
     }
+    Ok(())
 }
 
 /// `shimmy calibrate`.
@@ -630,7 +685,8 @@ fn optimise_device_expr(a: &OptimiseArgs, expr: &str, out: &mut dyn Write) -> Re
 fn stability_device(a: &StabilityArgs, expr: &str, out: &mut dyn Write) -> Result<(), CliError> {
     let m = device_model(expr, &a.params)?;
     let range = speed_range(&a.speed_range)?;
-    let scan = study::stability_scan_of(&m, range).map_err(CliError::msg)?;
+    let margin = min_damping(a.min_damping)?;
+    let scan = study::stability_scan_of_margin(&m, range, margin).map_err(CliError::msg)?;
     let v = m.get("V").unwrap_or(f64::NAN);
     if a.json {
         return print_json(
@@ -645,6 +701,11 @@ fn stability_device(a: &StabilityArgs, expr: &str, out: &mut dyn Write) -> Resul
                 "critical_speed": scan.critical_speed,
                 "status": scan.status,
                 "scan": { "speed": scan.speed, "max_real_part": scan.max_real_part, "min_damping_ratio": scan.min_damping_ratio },
+                "min_damping": scan.margin,
+                "unstable_intervals": scan.unstable_intervals,
+                "stable_intervals": scan.stable_intervals,
+                "crossings": scan.crossings,
+                "complete": scan.complete,
             }),
         );
     }
@@ -658,8 +719,5 @@ fn stability_device(a: &StabilityArgs, expr: &str, out: &mut dyn Write) -> Resul
             ),
         )?;
     }
-    write_line(
-        out,
-        &format!("speed range {}..{} m/s: {}", range.0, range.1, scan.status),
-    )
+    write_scan(out, range, &scan)
 }

@@ -286,6 +286,38 @@ impl Experiment {
         })
     }
 
+    /// The metrics of every output `model` defines: ψ's always, Λ_max and v₁_max where the
+    /// model has those outputs (`None` otherwise).
+    pub fn evaluate_defined(
+        &self,
+        model: &dyn GearModel,
+    ) -> Result<(Metrics, Option<f64>, Option<f64>), ExperimentError> {
+        let band = self.band_of(model)?;
+        let outs = model.outputs();
+        let psi = output(model, "psi")?;
+        let lambda = outs.iter().find(|o| o.name == "lambda").cloned();
+        let v1 = outs.iter().find(|o| o.name == "v1").cloned();
+        let mut run: Vec<Output> = vec![psi];
+        run.extend(lambda.iter().cloned());
+        run.extend(v1.iter().cloned());
+        let r = self.run_outputs(model, &run, band)?;
+        let lambda_max = lambda.as_ref().map(|_| r[1].peak);
+        let v1_max = v1.as_ref().map(|_| r[run.len() - 1].peak);
+        Ok((
+            Metrics {
+                psi_peak: r[0].peak,
+                t_psi_peak: r[0].peak_time,
+                t_settle: r[0].settling_time(),
+                band,
+                second_peak: r[0].second_peak,
+                lambda_max: lambda_max.unwrap_or(f64::NAN),
+                v1_max: v1_max.unwrap_or(f64::NAN),
+            },
+            lambda_max,
+            v1_max,
+        ))
+    }
+
     /// The response of `model` sampled at `samples` times over the window (exact propagation).
     pub fn time_history_of(
         &self,
@@ -312,8 +344,12 @@ impl Experiment {
         })
     }
 
-    /// The paper's initial state: α(0) = `alpha0`, every other state 0.
+    /// The paper's initial state: α(0) = `alpha0`, every other state 0; or the model's own,
+    /// for a model whose file gives it ([`GearModel::initial_state_is_given`]).
     fn initial_of(&self, model: &dyn GearModel) -> Result<Vec<f64>, ExperimentError> {
+        if model.initial_state_is_given() {
+            return Ok(model.initial_state());
+        }
         let names = model.state_names();
         let alpha = names.iter().position(|n| n == "alpha").ok_or_else(|| {
             ExperimentError::Params("the model has no state called 'alpha'".into())

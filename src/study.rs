@@ -22,7 +22,8 @@ use crate::paper::{self, Case};
 use nalgebra::SMatrix;
 use serde::Serialize;
 use solver::LinearModel;
-use solver::stability::{self, CriticalSpeedSettings, CriticalSpeedStatus};
+use solver::stability;
+use solver::{ScanSettings, ScanStatus};
 
 /// One case of Tables 2 and 3, ours beside the paper's.
 #[derive(Debug, Clone, Serialize)]
@@ -115,15 +116,35 @@ pub struct StabilityScan {
     pub max_real_part: Vec<f64>,
     /// Minimum damping ratio at each.
     pub min_damping_ratio: Vec<f64>,
-    /// The critical speed in the range (m/s), if max Re λ crosses 0 there.
+    /// The critical speed in the range (m/s): the lowest speed at which the least-damped mode
+    /// crosses the margin into instability, if it does in the range.
     pub critical_speed: Option<f64>,
     /// What the search found, in words.
     pub status: String,
+    /// The damping-ratio margin the intervals are judged by (0: the imaginary axis).
+    pub margin: f64,
+    /// Speed intervals (m/s) in which every mode's damping ratio exceeds the margin.
+    pub stable_intervals: Vec<[f64; 2]>,
+    /// Speed intervals (m/s) in which some mode's damping ratio is below the margin.
+    pub unstable_intervals: Vec<[f64; 2]>,
+    /// Every crossing speed (m/s), in increasing order, with its direction.
+    pub crossings: Vec<CrossingSummary>,
+    /// False if the scan was cut short or a sub-interval could not be certified (see `status`).
+    pub complete: bool,
     /// Eigenvalues [re, im] at the nominal speed.
     pub eigenvalues: Vec<[f64; 2]>,
     /// The modes at the nominal speed (one per real eigenvalue or conjugate pair), least
     /// damped first.
     pub modes: Vec<ModeSummary>,
+}
+
+/// A speed at which the least-damped mode crosses the margin.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct CrossingSummary {
+    /// The speed (m/s).
+    pub speed: f64,
+    /// True if stable below and unstable above.
+    pub becomes_unstable: bool,
 }
 
 /// One mode of the state matrix, from `solver::stability::modes`.
@@ -405,10 +426,21 @@ pub fn stability_scan(
     layout: Layout,
     range: (f64, f64),
 ) -> Result<StabilityScan, StudyError> {
+    stability_scan_margin(gear, layout, range, 0.0)
+}
+
+/// [`stability_scan`] judged by a damping-ratio margin ζ_min ∈ [0, 1): unstable where some
+/// mode's damping ratio is below it.
+pub fn stability_scan_margin(
+    gear: &GearParams,
+    layout: Layout,
+    range: (f64, f64),
+    margin: f64,
+) -> Result<StabilityScan, StudyError> {
     check_speed_range(range)?;
     let model =
         fokker::build(gear, layout, fokker::Backend::Generated).map_err(StudyError::Stability)?;
-    crate::with_gear_model!(&model, m => scan_model(m, gear, range))
+    crate::with_gear_model!(&model, m => scan_model(m, gear, range, margin))
 }
 
 /// max Re λ of `layout` over device damping `c` × speed `speed` (other parameters of `gear`).
@@ -463,9 +495,10 @@ fn scan_model<const N: usize, M: GearBuild + LinearModel<N>>(
     m: &M,
     gear: &GearParams,
     range: (f64, f64),
+    margin: f64,
 ) -> Result<StabilityScan, StudyError> {
     let a_at = |v: f64| state_matrix_of::<N, M>(&GearParams { V: v, ..*gear });
-    scan_with(a_at, &m.state_matrix(), range)
+    scan_with(a_at, &m.state_matrix(), range, margin)
 }
 
 /// The stability scan of any gear model over the speed `V` in `range`; the modes and
@@ -473,6 +506,15 @@ fn scan_model<const N: usize, M: GearBuild + LinearModel<N>>(
 pub fn stability_scan_of(
     model: &dyn GearModel,
     range: (f64, f64),
+) -> Result<StabilityScan, StudyError> {
+    stability_scan_of_margin(model, range, 0.0)
+}
+
+/// [`stability_scan_of`] judged by a damping-ratio margin ζ_min ∈ [0, 1).
+pub fn stability_scan_of_margin(
+    model: &dyn GearModel,
+    range: (f64, f64),
+    margin: f64,
 ) -> Result<StabilityScan, StudyError> {
     check_speed_range(range)?;
     if model.get("V").is_none() {
@@ -493,7 +535,7 @@ pub fn stability_scan_of(
                 .map(|l| l.a)
                 .unwrap_or_else(|_| SMatrix::from_element(f64::NAN))
         };
-        scan_with(a_at, &nominal, range)
+        scan_with(a_at, &nominal, range, margin)
     })
 }
 
@@ -501,37 +543,33 @@ fn scan_with<const N: usize>(
     a_at: impl Fn(f64) -> SMatrix<f64, N, N>,
     nominal: &SMatrix<f64, N, N>,
     range: (f64, f64),
+    margin: f64,
 ) -> Result<StabilityScan, StudyError> {
     let err = |e: solver::SolverError| StudyError::Stability(e.to_string());
-    let search =
-        stability::critical_speed(&a_at, range.0, range.1, &CriticalSpeedSettings::default())
-            .map_err(err)?;
-    let (critical_speed, status) = match search.status {
-        CriticalSpeedStatus::Found {
-            speed,
-            becomes_unstable,
-        } => (
-            Some(speed),
-            format!(
-                "least-damped mode crosses the imaginary axis at {speed:.3} m/s ({})",
-                if becomes_unstable {
-                    "unstable above"
-                } else {
-                    "stable above"
-                }
-            ),
-        ),
-        CriticalSpeedStatus::StableThroughout => {
-            (None, format!("stable from {} to {} m/s", range.0, range.1))
-        }
-        CriticalSpeedStatus::UnstableThroughout => (
-            None,
-            format!("unstable from {} to {} m/s", range.0, range.1),
-        ),
-        CriticalSpeedStatus::MaxIterationsReached { lo, hi } => (
-            None,
-            format!("crossing between {lo} and {hi} m/s (iteration cap)"),
-        ),
+    let settings = ScanSettings::builder()
+        .min_damping_ratio(margin)
+        .build()
+        .map_err(err)?;
+    let search = solver::scan_stability(&a_at, range.0, range.1, &settings).map_err(err)?;
+    let crossings: Vec<CrossingSummary> = search
+        .crossings
+        .iter()
+        .map(|c| CrossingSummary {
+            speed: c.at,
+            becomes_unstable: c.becomes_unstable,
+        })
+        .collect();
+    let critical_speed = crossings
+        .iter()
+        .find(|c| c.becomes_unstable)
+        .map(|c| c.speed);
+    let complete = search.is_complete() && search.unresolved.is_empty();
+    let status = scan_status(&search, margin);
+    let samples: Vec<(f64, f64)> = search.samples.clone();
+    let search = SpeedSamples {
+        scan: samples,
+        stable_intervals: search.stable_intervals(),
+        unstable_intervals: search.unstable_intervals(),
     };
     let mut min_damping_ratio = Vec::new();
     for &(v, _) in &search.scan {
@@ -553,13 +591,75 @@ fn scan_with<const N: usize>(
         .collect();
     Ok(StabilityScan {
         speed: search.scan.iter().map(|s| s.0).collect(),
-        max_real_part: search.scan.iter().map(|s| s.1).collect(),
+        max_real_part: search
+            .scan
+            .iter()
+            .map(|&(v, g)| {
+                // For the zero margin the scan's indicator is max Re λ itself.
+                if margin == 0.0 {
+                    g
+                } else {
+                    stability::max_real_part(&a_at(v)).unwrap_or(f64::NAN)
+                }
+            })
+            .collect(),
         min_damping_ratio,
         critical_speed,
         status,
+        margin,
+        stable_intervals: search.stable_intervals,
+        unstable_intervals: search.unstable_intervals,
+        crossings,
+        complete,
         eigenvalues,
         modes,
     })
+}
+
+/// The scan's samples and verdicts, detached from the solver's type.
+struct SpeedSamples {
+    scan: Vec<(f64, f64)>,
+    stable_intervals: Vec<[f64; 2]>,
+    unstable_intervals: Vec<[f64; 2]>,
+}
+
+/// The scan's verdict in words: the intervals with their crossing speeds, and whether the
+/// scan was cut short.
+fn scan_status(scan: &solver::StabilityScan, margin: f64) -> String {
+    let what = if margin > 0.0 {
+        format!("damping ratio above {margin}")
+    } else {
+        "stable".to_string()
+    };
+    let not = if margin > 0.0 {
+        format!("damping ratio below {margin}")
+    } else {
+        "unstable".to_string()
+    };
+    let parts: Vec<String> = scan
+        .intervals
+        .iter()
+        .map(|i| {
+            format!(
+                "{} from {} to {} m/s{}",
+                if i.stable { &what } else { &not },
+                fmt_speed(i.lo),
+                fmt_speed(i.hi),
+                if i.certified { "" } else { " (not certified)" }
+            )
+        })
+        .collect();
+    let mut s = parts.join("; ");
+    if scan.status != ScanStatus::Complete {
+        s.push_str(&format!("; {}", scan.status));
+    }
+    s
+}
+
+/// A speed to 6 significant digits, without trailing noise from the root finder.
+fn fmt_speed(v: f64) -> String {
+    let s = format!("{v:.6e}");
+    s.parse::<f64>().map_or(s, |x| format!("{x}"))
 }
 
 fn check_speed_range(range: (f64, f64)) -> Result<(), StudyError> {

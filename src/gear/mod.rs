@@ -1,6 +1,6 @@
 //! The gear models: the built-in Fokker 100 specs compiled by `model!` ([`compiled`]), the
 //! same gear with any device derived at run time ([`runtime`], from a device expression
-//! parsed by [`device`]), and the one abstraction the study runs them through
+//! parsed by [`device`]), a whole model read from a spec file ([`spec_file`]), and the one abstraction the study runs them through
 //! ([`model::GearModel`]).
 
 pub mod compiled;
@@ -8,6 +8,7 @@ pub mod device;
 pub mod model;
 pub mod params;
 pub mod runtime;
+pub mod spec_file;
 
 pub use compiled::*;
 pub use params::{GearParamError, GearParams, Layout};

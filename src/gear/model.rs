@@ -75,6 +75,12 @@ pub trait GearModel: fmt::Debug {
     /// A boxed copy (for sweeps that vary one parameter of a copy).
     fn boxed_clone(&self) -> Box<dyn GearModel>;
 
+    /// True if the study must start from [`GearModel::initial_state`] (a spec file's
+    /// `initial` block) rather than its own α(0).
+    fn initial_state_is_given(&self) -> bool {
+        false
+    }
+
     /// The number of states.
     fn state_count(&self) -> usize {
         self.state_names().len()
@@ -119,7 +125,7 @@ pub fn output(model: &dyn GearModel, name: &'static str) -> Result<Output, Model
 }
 
 /// ψ, Λ and v₁ for any model with the Fokker gear's state and parameter names.
-fn fokker_outputs<M: GearModel + ?Sized>(m: &M) -> Vec<Output> {
+pub(crate) fn fokker_outputs<M: GearModel + ?Sized>(m: &M) -> Vec<Output> {
     let names = m.state_names();
     let n = names.len();
     let at = |s: &str| names.iter().position(|x| x == s);

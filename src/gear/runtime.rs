@@ -276,27 +276,7 @@ impl GearModel for RuntimeGear {
         self.reduced.states.len()
     }
     fn state_matrix_into(&self, a: &mut [f64]) -> Result<(), ModelError> {
-        let fail = |why: &str| ModelError::StateMatrix {
-            model: self.name(),
-            why: why.to_string(),
-        };
-        let rows = self
-            .reduced
-            .state_matrix_at(&self.values)
-            .ok_or_else(|| fail("a mass-matrix block is singular"))?;
-        let n = rows.len();
-        for (i, row) in rows.iter().enumerate() {
-            for (j, v) in row.iter().enumerate() {
-                if !v.is_finite() {
-                    return Err(fail(&format!(
-                        "entry ({}, {}) is not finite",
-                        self.reduced.states[i].name, self.reduced.states[j].name
-                    )));
-                }
-                a[i * n + j] = *v;
-            }
-        }
-        Ok(())
+        state_matrix_rows(&self.reduced, &self.values, &self.name(), a)
     }
     fn initial_state(&self) -> Vec<f64> {
         self.reduced.initial.clone()
@@ -304,4 +284,34 @@ impl GearModel for RuntimeGear {
     fn boxed_clone(&self) -> Box<dyn GearModel> {
         Box::new(self.clone())
     }
+}
+
+/// A(p) of a run-time derivation at the base parameter values `values`, row-major into `a`;
+/// a singular block or a non-finite entry is an error naming `model` (and the entry).
+pub fn state_matrix_rows(
+    reduced: &Reduced,
+    values: &[f64],
+    model: &str,
+    a: &mut [f64],
+) -> Result<(), ModelError> {
+    let fail = |why: &str| ModelError::StateMatrix {
+        model: model.to_string(),
+        why: why.to_string(),
+    };
+    let rows = reduced
+        .state_matrix_at(values)
+        .ok_or_else(|| fail("a mass-matrix block is singular"))?;
+    let n = rows.len();
+    for (i, row) in rows.iter().enumerate() {
+        for (j, v) in row.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(fail(&format!(
+                    "entry ({}, {}) is not finite",
+                    reduced.states[i].name, reduced.states[j].name
+                )));
+            }
+            a[i * n + j] = *v;
+        }
+    }
+    Ok(())
 }
