@@ -27,6 +27,8 @@ pub enum Command {
     Stability(StabilityArgs),
     /// Identify the fifteen unknown parameters from the paper's reported numbers.
     Calibrate(CalibrateArgs),
+    /// Optimise every spring/damper/inerter network of up to N elements and rank them.
+    Search(crate::search::command::SearchArgs),
 }
 
 /// A device layout, as named on the command line.

@@ -29,6 +29,7 @@ pub fn run(command: Command, out: &mut dyn Write) -> Result<(), CliError> {
         Command::Optimise(a) => optimise(&a, out),
         Command::Stability(a) => stability(&a, out),
         Command::Calibrate(a) => calibrate(&a, out),
+        Command::Search(a) => crate::search::command::run(&a, out),
     }
 }
 

@@ -16,4 +16,5 @@ pub mod paper;
 pub mod params_io;
 pub mod report;
 pub mod reproduce;
+pub mod search;
 pub mod study;

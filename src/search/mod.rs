@@ -1,0 +1,41 @@
+//! Structure search: every series-parallel device of 1…N springs, dampers and inerters,
+//! optimised between the gear's ε node and the ground, and ranked.
+//!
+//! For each canonical network `model_spec::series_parallel::enumerate` yields, the search
+//! derives the Fokker gear with that device at run time ([`crate::gear::runtime::RuntimeGear`])
+//! and solves the paper's problem over the element values x (log-scaled, bounds in
+//! [`SearchSettings`]):
+//!
+//! minimise ψ_peak(x)  subject to  t_settle(x) ≤ t_max  (and, for †, second peak ≤ bound).
+//!
+//! The optimiser is a seeded global stage (several log-uniform random starts plus the
+//! geometric centre of the box; the best by the usual feasible-first order is kept), then the
+//! stages of [`crate::device_opt::optimise_model`]: pattern search, Nelder–Mead, refinement.
+//! The seed of a network is derived from its canonical key and the run's seed, so a network's
+//! result does not depend on which shard or thread ran it, and merged shards equal one run.
+//!
+//! **Cyclic motions.** 271 of the 551 networks keep a node group that no spring resists (a
+//! zero eigenvalue of A, see `model_spec::reduce`). The problem above never looks at
+//! eigenvalues: the constraints are on ψ(t) only, and ψ is held by the gear's own torsional
+//! stiffness k_ψ, so a device coordinate drifting at constant velocity cannot keep ψ out of the
+//! band. Such a device is judged on what it does to ψ, like any other; a zero eigenvalue neither
+//! makes it "unstable" nor infeasible. (The test `search_cyclic` checks one.)
+//!
+//! **Ranking** ([`rank`]): feasible first; ψ_peak; two devices within 0.1 % of each other's
+//! ψ_peak are a near-tie, broken by the second peak and then t_settle. Since the first peak
+//! (about 15 ms) is set by k_ψ before any device acts, the Pareto sets of (ψ_peak, second peak)
+//! and (ψ_peak, t_settle) over the feasible networks are the headline.
+//!
+//! Every reported optimum is re-evaluated with Dormand–Prince 5(4) at tight tolerances and
+//! must agree with the exact path to 1e-6 ([`network::Dp5Check`]).
+
+pub mod command;
+pub mod figures;
+pub mod network;
+pub mod rank;
+pub mod settings;
+pub mod store;
+
+pub use network::{NetworkResult, NetworkStatus, optimise_network};
+pub use rank::{Ranking, pareto, rank};
+pub use settings::{SearchError, SearchSettings, Shard};

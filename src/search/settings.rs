@@ -1,0 +1,156 @@
+//! Settings of a structure search, the shard a run covers, and the search's errors.
+
+use crate::device_opt::DeviceOptSettings;
+use std::path::PathBuf;
+
+/// The largest element count a search accepts: 7 elements already give tens of thousands of
+/// networks (a cluster job); beyond that the enumeration itself outgrows memory.
+pub const MAX_ELEMENTS: usize = 7;
+
+/// Settings of a search; [`SearchSettings::default`] is the paper's problem with N = 4.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SearchSettings {
+    /// Networks of 1..=`max_elements` elements; default 4.
+    pub max_elements: usize,
+    /// Gear values set on every model before optimising (e.g. `V`), by name; default none.
+    pub gear_values: Vec<(String, f64)>,
+    /// Random starts of the global stage (the box centre is tried besides); default 8.
+    pub starts: usize,
+    /// The run's seed, combined with each network's key; default 0.
+    pub seed: u64,
+    /// The shard of the networks this run covers; default all (1/1).
+    pub shard: Shard,
+    /// Constraints, element bounds and local stages. Defaults: t_settle ≤ 0.110 s, no second
+    /// peak bound, springs 1e3–1e8 N m/rad, dampers 1e2–1e6 N m s/rad, inerters 1–1e4 kg m²
+    /// (each several decades, log-scaled), and `optimise_model`'s stages.
+    pub optimiser: DeviceOptSettings,
+}
+
+impl Default for SearchSettings {
+    fn default() -> Self {
+        SearchSettings {
+            max_elements: 4,
+            gear_values: Vec::new(),
+            starts: 8,
+            seed: 0,
+            shard: Shard::ALL,
+            optimiser: DeviceOptSettings::default(),
+        }
+    }
+}
+
+impl SearchSettings {
+    /// Checks every setting; the error names the offending one.
+    pub fn validate(&self) -> Result<(), SearchError> {
+        if self.max_elements == 0 || self.max_elements > MAX_ELEMENTS {
+            return Err(SearchError::MaxElements(self.max_elements));
+        }
+        let t = self.optimiser.t_settle_max;
+        if !(t.is_finite() && t > 0.0) {
+            return Err(SearchError::Setting(format!(
+                "--t-settle-max must be a positive time in s, got {t}"
+            )));
+        }
+        if let Some(b) = self.optimiser.second_peak_max
+            && !(b.is_finite() && b > 0.0)
+        {
+            return Err(SearchError::Setting(format!(
+                "--second-peak must be a positive amplitude in rad, got {b}"
+            )));
+        }
+        for (name, (lo, hi)) in [
+            ("spring", self.optimiser.k_bounds),
+            ("damper", self.optimiser.c_bounds),
+            ("inerter", self.optimiser.b_bounds),
+        ] {
+            if !(lo > 0.0 && lo < hi && hi.is_finite()) {
+                return Err(SearchError::Setting(format!(
+                    "{name} bounds must satisfy 0 < lo < hi < inf, got {lo}..{hi}"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Shard `index` of `count` (1-based): network number i (0-based, in enumeration order) belongs
+/// to shard (i mod count) + 1, so the shards interleave and take equal work.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// 1..=count.
+    pub index: usize,
+    /// Number of shards (≥ 1).
+    pub count: usize,
+}
+
+impl Shard {
+    /// The whole search.
+    pub const ALL: Shard = Shard { index: 1, count: 1 };
+
+    /// Parses `I/N` with 1 ≤ I ≤ N.
+    pub fn parse(text: &str) -> Result<Shard, SearchError> {
+        let bad = || SearchError::Shard(text.to_string());
+        let (i, n) = text.split_once('/').ok_or_else(bad)?;
+        let index: usize = i.trim().parse().map_err(|_| bad())?;
+        let count: usize = n.trim().parse().map_err(|_| bad())?;
+        if count == 0 || index == 0 || index > count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// Whether network number `i` (0-based, in enumeration order) is in this shard.
+    pub fn contains(&self, i: usize) -> bool {
+        i % self.count + 1 == self.index
+    }
+}
+
+/// Why a search could not start or continue.
+#[derive(Debug, thiserror::Error)]
+pub enum SearchError {
+    /// `--max-elements` out of 1..=7.
+    #[error("--max-elements must be between 1 and {MAX_ELEMENTS}, got {0}")]
+    MaxElements(usize),
+    /// A shard that is not I/N with 1 ≤ I ≤ N.
+    #[error("--shard '{0}' is not I/N with 1 <= I <= N (e.g. 1/4)")]
+    Shard(String),
+    /// Any other bad setting.
+    #[error("{0}")]
+    Setting(String),
+    /// The output directory cannot be created or written.
+    #[error("output directory '{path}' is not writable: {source}")]
+    Unwritable {
+        /// The directory.
+        path: PathBuf,
+        /// What the system said.
+        source: std::io::Error,
+    },
+    /// A results file is not valid JSON lines of network results.
+    #[error("{path}:{line}:{column}: not a search result line: {why}")]
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// The parser's message.
+        why: String,
+    },
+    /// A results file belongs to a search with other settings.
+    #[error("{path}: {why}")]
+    Mismatch {
+        /// The file.
+        path: PathBuf,
+        /// What differs.
+        why: String,
+    },
+    /// Reading or writing failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the system said.
+        source: std::io::Error,
+    },
+}
