@@ -287,10 +287,8 @@ pub fn run(a: &SearchArgs, out: &mut dyn Write) -> Result<(), CliError> {
 
 /// `shimmy search merge`.
 fn merge(m: &MergeArgs, out: &mut dyn Write) -> Result<(), CliError> {
-    let (manifest, all) = store::merge(&m.dirs, |mf| {
-        networks(mf.max_elements).len()
-    })
-    .map_err(search_err)?;
+    let (manifest, all) =
+        store::merge(&m.dirs, |mf| networks(mf.max_elements).len()).map_err(search_err)?;
     std::fs::create_dir_all(&m.out).map_err(|source| {
         search_err(SearchError::Unwritable {
             path: m.out.clone(),
@@ -325,8 +323,11 @@ fn finish(
     let ranking = rank(all);
     let value = summary(manifest, all, &ranking);
     let path = dir.join(store::SUMMARY_FILE);
-    std::fs::write(&path, serde_json::to_string_pretty(&value).map_err(CliError::msg)? + "\n")
-        .map_err(|e| CliError(format!("{}: {e}", path.display())))?;
+    std::fs::write(
+        &path,
+        serde_json::to_string_pretty(&value).map_err(CliError::msg)? + "\n",
+    )
+    .map_err(|e| CliError(format!("{}: {e}", path.display())))?;
     if manifest.shard_count == 1 {
         super::figures::write_all(dir, manifest, all, &ranking).map_err(CliError::msg)?;
     }
@@ -367,7 +368,10 @@ fn row(rank: usize, r: &NetworkResult) -> String {
 /// sets, and every network that is not verified feasible.
 pub fn table(all: &[NetworkResult], ranking: &Ranking, out: &mut dyn Write) -> std::io::Result<()> {
     let pos = |i: usize| ranking.order.iter().position(|&j| j == i).unwrap_or(0) + 1;
-    let feasible = all.iter().filter(|r| r.status == NetworkStatus::Feasible).count();
+    let feasible = all
+        .iter()
+        .filter(|r| r.status == NetworkStatus::Feasible)
+        .count();
     writeln!(
         out,
         "{} networks, {feasible} feasible; ranked on psi_peak, near-ties (0.1 %) by second peak then t_settle",
@@ -383,7 +387,14 @@ pub fn table(all: &[NetworkResult], ranking: &Ranking, out: &mut dyn Write) -> s
     }
     writeln!(out, "best of each composition (#k, #c, #b):")?;
     for (c, i) in &ranking.best_by_composition {
-        writeln!(out, "  ({}, {}, {}) {}", c[0], c[1], c[2], row(pos(*i), &all[*i]))?;
+        writeln!(
+            out,
+            "  ({}, {}, {}) {}",
+            c[0],
+            c[1],
+            c[2],
+            row(pos(*i), &all[*i])
+        )?;
     }
     for (name, set) in [
         ("second peak", pareto(all, |r| r.second_peak)),

@@ -57,7 +57,11 @@ pub fn admittance(net: &Net, values: &BTreeMap<String, f64>, omega: f64) -> Comp
 
 fn psi_curve(r: &NetworkResult, manifest: &Manifest) -> Result<(Vec<f64>, Vec<f64>), String> {
     let mut m = RuntimeGear::new(&r.expression).map_err(|e| e.to_string())?;
-    let values = manifest.gear_values.iter().map(|(n, v)| (n, v)).chain(r.values.iter());
+    let values = manifest
+        .gear_values
+        .iter()
+        .map(|(n, v)| (n, v))
+        .chain(r.values.iter());
     for (n, v) in values {
         m.set(n, *v).map_err(|e| e.to_string())?;
     }
@@ -128,7 +132,11 @@ pub fn write_all(
         .map(|(n, r)| (format!("#{} {}", n + 1, r.key), r))
         .collect();
     for (label, key) in [("S1 optimum", S1_KEY), ("S2 optimum", S2_KEY)] {
-        if let Some(r) = all.iter().find(|r| r.key == key).filter(|r| r.psi_peak.is_some()) {
+        if let Some(r) = all
+            .iter()
+            .find(|r| r.key == key)
+            .filter(|r| r.psi_peak.is_some())
+        {
             curves.push((format!("{label} {key}"), r));
         }
     }
@@ -158,7 +166,11 @@ pub fn write_all(
                 why,
             })?;
             let n = t.iter().take_while(|&&ti| ti <= 0.04).count();
-            early.push_series(Series::line(label.clone(), t[..n].to_vec(), y[..n].to_vec()));
+            early.push_series(Series::line(
+                label.clone(),
+                t[..n].to_vec(),
+                y[..n].to_vec(),
+            ));
         }
         early.write_svg(&dir.join("psi_early.svg"))?;
     }
@@ -166,15 +178,27 @@ pub fn write_all(
     if let Some(best) = ranking.order.first().map(|&i| &all[i]).filter(feasible) {
         let nets = super::command::networks(best.elements);
         if let Some(net) = nets.iter().find(|n| n.key() == best.key) {
-            let w: Vec<f64> = (0..=200).map(|i| 10f64.powf(-1.0 + 5.0 * i as f64 / 200.0)).collect();
-            let y: Vec<Complex<f64>> = w.iter().map(|&w| admittance(net, &best.values, w)).collect();
+            let w: Vec<f64> = (0..=200)
+                .map(|i| 10f64.powf(-1.0 + 5.0 * i as f64 / 200.0))
+                .collect();
+            let y: Vec<Complex<f64>> = w
+                .iter()
+                .map(|&w| admittance(net, &best.values, w))
+                .collect();
             Plot::new()
-                .title(format!("Admittance of the best device {}: magnitude", best.key))
+                .title(format!(
+                    "Admittance of the best device {}: magnitude",
+                    best.key
+                ))
                 .x_label("ω (rad/s)")
                 .y_label("|Y(jω)| (N m s/rad)")
                 .x_scale(Scale::Log10)
                 .y_scale(Scale::Log10)
-                .series(Series::line("|Y|", w.clone(), y.iter().map(|c| c.norm()).collect()))
+                .series(Series::line(
+                    "|Y|",
+                    w.clone(),
+                    y.iter().map(|c| c.norm()).collect(),
+                ))
                 .write_svg(&dir.join("admittance_magnitude.svg"))?;
             Plot::new()
                 .title(format!("Admittance of the best device {}: phase", best.key))
@@ -196,7 +220,11 @@ pub fn write_all(
             "second peak (rad)",
             (|r: &NetworkResult| r.second_peak) as fn(&NetworkResult) -> Option<f64>,
         ),
-        ("pareto_t_settle.svg", "t_settle (s)", |r: &NetworkResult| r.t_settle),
+        (
+            "pareto_t_settle.svg",
+            "t_settle (s)",
+            |r: &NetworkResult| r.t_settle,
+        ),
     ] {
         let pts: Vec<(f64, f64)> = all
             .iter()

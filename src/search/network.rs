@@ -198,8 +198,7 @@ pub fn optimise_network(
         }
         if let Ok(m) = experiment.psi_of(&model) {
             let sc = score(&m, experiment, settings);
-            if sc.0.is_finite() && sc.1.is_finite() && best.as_ref().is_none_or(|(b, _)| sc < *b)
-            {
+            if sc.0.is_finite() && sc.1.is_finite() && best.as_ref().is_none_or(|(b, _)| sc < *b) {
                 best = Some((sc, x));
             }
         }

@@ -106,7 +106,10 @@ pub fn rank(results: &[NetworkResult]) -> Ranking {
 /// The Pareto set of the verified feasible results under (ψ_peak, `other`), both minimised:
 /// indices of the results no other result is at least as good as in both and better in one,
 /// sorted by ψ_peak. Results where `other` is `None` (e.g. unsettled) are left out.
-pub fn pareto(results: &[NetworkResult], other: impl Fn(&NetworkResult) -> Option<f64>) -> Vec<usize> {
+pub fn pareto(
+    results: &[NetworkResult],
+    other: impl Fn(&NetworkResult) -> Option<f64>,
+) -> Vec<usize> {
     let points: Vec<(usize, f64, f64)> = results
         .iter()
         .enumerate()

@@ -164,7 +164,9 @@ pub fn merge(
     expected: impl Fn(&Manifest) -> usize,
 ) -> Result<(Manifest, Vec<NetworkResult>), SearchError> {
     let Some(first) = dirs.first() else {
-        return Err(SearchError::Setting("merge needs at least one directory".into()));
+        return Err(SearchError::Setting(
+            "merge needs at least one directory".into(),
+        ));
     };
     let base = read_manifest(first)?;
     let mut seen_shards = vec![false; base.shard_count];
