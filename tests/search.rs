@@ -23,8 +23,11 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn run(args: &[&str]) -> Result<String, String> {
-    let mut full = vec!["shimmy", "search", "--quiet"];
+    let mut full = vec!["shimmy", "search"];
     full.extend_from_slice(args);
+    if args.first() != Some(&"merge") {
+        full.push("--quiet");
+    }
     let cli = Cli::try_parse_from(full).map_err(|e| e.to_string())?;
     let mut out = Vec::new();
     shimmy::commands::run(cli.command, &mut out).map_err(|e| e.to_string())?;
@@ -61,7 +64,7 @@ fn bad_input_is_refused_before_any_work() {
             "nonsense",
         ),
         (
-            vec!["--max-elements", "1", "--speed", "-3", "--out", o],
+            vec!["--max-elements", "1", "--speed=-3", "--out", o],
             "--speed",
         ),
         (
