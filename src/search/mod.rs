@@ -21,7 +21,7 @@
 //! band. Such a device is judged on what it does to ψ, like any other; a zero eigenvalue neither
 //! makes it "unstable" nor infeasible. (The test `search_cyclic` checks one.)
 //!
-//! **Ranking** ([`rank`]): feasible first; ψ_peak; two devices within 0.1 % of each other's
+//! **Ranking** ([`mod@rank`]): feasible first; ψ_peak; two devices within 0.1 % of each other's
 //! ψ_peak are a near-tie, broken by the second peak and then t_settle. Since the first peak
 //! (about 15 ms) is set by k_ψ before any device acts, the Pareto sets of (ψ_peak, second peak)
 //! and (ψ_peak, t_settle) over the feasible networks are the headline.
