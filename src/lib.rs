@@ -17,4 +17,5 @@ pub mod params_io;
 pub mod report;
 pub mod reproduce;
 pub mod spec_commands;
+pub mod search;
 pub mod study;
