@@ -23,11 +23,11 @@ use crate::cli::{
 };
 use crate::device_opt::{self, DeviceOptSettings, Vary};
 use crate::experiment::Experiment;
+use crate::experiment::ExperimentError;
+use crate::gear::GearParams;
 use crate::gear::Layout;
 use crate::gear::model::GearModel;
 use crate::gear::runtime::RuntimeGear;
-use crate::experiment::ExperimentError;
-use crate::gear::GearParams;
 use crate::paper::Case;
 use crate::params_io;
 use crate::study;
@@ -47,7 +47,6 @@ pub fn run(command: Command, out: &mut dyn Write) -> Result<(), CliError> {
         Command::Search(a) => crate::search::command::run(&a, out),
     }
 }
-
 
 /// A number for text output: plain decimals for ordinary magnitudes, scientific notation
 /// beyond them (never a 300-digit decimal).
@@ -203,20 +202,20 @@ fn diverging_wording(e: ExperimentError, p: &GearParams, layout: Layout) -> CliE
     if text.contains("state matrix") {
         return blame(p, layout, &text, "");
     }
-    if text.contains("not finite") || text.contains("without bound") {
-        if let Ok(scan) = study::stability_scan(p, layout, (p.V * 0.999, p.V * 1.001)) {
-            let max_re = scan
-                .eigenvalues
-                .iter()
-                .map(|z| z[0])
-                .fold(f64::NEG_INFINITY, f64::max);
-            if max_re >= 0.0 {
-                return CliError(format!(
-                    "the gear is unstable for these parameters (max Re(eigenvalue) = {} 1/s): \
-                     its response grows past what can be computed",
-                    num(max_re, 3)
-                ));
-            }
+    if (text.contains("not finite") || text.contains("without bound"))
+        && let Ok(scan) = study::stability_scan(p, layout, (p.V * 0.999, p.V * 1.001))
+    {
+        let max_re = scan
+            .eigenvalues
+            .iter()
+            .map(|z| z[0])
+            .fold(f64::NEG_INFINITY, f64::max);
+        if max_re >= 0.0 {
+            return CliError(format!(
+                "the gear is unstable for these parameters (max Re(eigenvalue) = {} 1/s): \
+                 its response grows past what can be computed",
+                num(max_re, 3)
+            ));
         }
     }
     CliError(text)

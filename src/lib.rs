@@ -16,6 +16,6 @@ pub mod paper;
 pub mod params_io;
 pub mod report;
 pub mod reproduce;
-pub mod spec_commands;
 pub mod search;
+pub mod spec_commands;
 pub mod study;

@@ -7,10 +7,10 @@ use crate::device_opt::Device;
 use crate::experiment::{BandReference, Experiment};
 use crate::fokker;
 use crate::gear::{GearParams, Layout};
-use nalgebra::SMatrix;
 use crate::paper::Case;
 use crate::params_io;
 use crate::study;
+use nalgebra::SMatrix;
 
 /// A user-facing failure: printed as one line, exit code 2.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -69,7 +69,6 @@ pub fn gear_params(args: &ParamArgs, layout: Layout) -> Result<GearParams, CliEr
     check_scale(&p, layout, "")?;
     Ok(p)
 }
-
 
 /// The scale guard's verdict on the state matrix of `p` (`None`: computable).
 fn scale_error(p: &GearParams, layout: Layout) -> Option<String> {

@@ -113,11 +113,11 @@ impl Staging {
             ))
         };
         let old = self.dir.with_extension("old");
-        if self.dest.exists() {
-            if let Err(e) = std::fs::rename(&self.dest, &old) {
-                let _ = std::fs::remove_dir_all(&self.dir);
-                return Err(fail(e));
-            }
+        if self.dest.exists()
+            && let Err(e) = std::fs::rename(&self.dest, &old)
+        {
+            let _ = std::fs::remove_dir_all(&self.dir);
+            return Err(fail(e));
         }
         if let Err(e) = std::fs::rename(&self.dir, &self.dest) {
             // Put the old results back rather than leave no folder.
