@@ -3,7 +3,7 @@
 //! Every failure is a [`CliError`]: one line for the user, exit code 2 from `main`.
 //!
 //! Parameters are checked before any work: the physical domains the spec declares
-//! ([`fokker::check_domains`]), the layout's names (`b` only for S2), and the scale of the state
+//! ([`crate::fokker::check_domains`], in [`crate::options::gear_params`]), the layout's names (`b` only for S2), and the scale of the state
 //! matrix ([`solver::guard::check_matrix_scale`]: no entry beyond 1e±100, where nalgebra's
 //! balancing and exponentiation stop being reliable). A scale failure is attributed to
 //! parameters by resetting each one the user changed to its default, one at a time: those whose
