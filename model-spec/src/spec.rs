@@ -70,7 +70,7 @@ pub struct Coordinate {
     pub origin: Origin,
 }
 
-/// A straight-tangent tyre model (MODEL.md eq 9 and the tyre forces):
+/// A straight-tangent tyre model (docs/model.md eq 9 and the tyre forces):
 /// a first-order deflection-angle state α with
 /// σ α̇ + V α = V h + ẏ_c − a ḣ, and generalised forces
 /// Q_q = −n (C_Fα ∂y_c/∂q + C_Mα ∂h/∂q) α on every coordinate q.

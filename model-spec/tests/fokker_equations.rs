@@ -1,5 +1,5 @@
 //! The Fokker 100 gear built at run time with model-spec: Lagrange's equations must match
-//! MODEL.md eqs 6–10 term by term. The expected coefficients below are typed from MODEL.md,
+//! docs/model.md eqs 6–10 term by term. The expected coefficients below are typed from docs/model.md,
 //! independently of the engine; they are compared at random parameter points.
 
 use model_spec::expr::Sym;
@@ -130,7 +130,7 @@ const SYMS: [(&str, u8); 15] = [
     ("eps", 2),
 ];
 
-/// MODEL.md's coefficients of equation `eq` (6–10; 10 is the node equation of ε with
+/// docs/model.md's coefficients of equation `eq` (6–10; 10 is the node equation of ε with
 /// F_d = b ε̈ + c ε̇ + k ε substituted, eq 6 with F_d = k_ψ (ψ − ε) from eq 10) on symbol `sym`.
 /// Eq 9 is taken with the opposite overall sign (σ α̇ + …), as the engine writes it.
 fn expected(eq: u8, sym: (&str, u8), p: &dyn Fn(&str) -> f64, inerter: bool) -> f64 {
@@ -214,7 +214,7 @@ fn lagrange_equations_match_model_md_eqs_6_to_10() {
                     // allows for rounding only.
                     assert!(
                         (got - want).abs() <= 1e-12 * (1.0 + want.abs()),
-                        "eq {eq} coefficient of {sym:?}: got {got}, MODEL.md {want}"
+                        "eq {eq} coefficient of {sym:?}: got {got}, docs/model.md {want}"
                     );
                     total += want * state[k];
                 }
@@ -259,7 +259,7 @@ fn state_counts_follow_the_device() {
     assert!(s2.is_linear());
 }
 
-/// MODEL.md's equations 6–10 typed as text (eq 6 with F_d = k_ψ (ψ − ε), eq 9 multiplied
+/// docs/model.md's equations 6–10 typed as text (eq 6 with F_d = k_ψ (ψ − ε), eq 9 multiplied
 /// by −1, eq 10 with F_d = b ε̈ + c ε̇ + k ε written as the node equation of ε).
 fn typed_equations(inerter: bool) -> [(&'static str, String); 5] {
     let device = if inerter {
@@ -305,7 +305,7 @@ fn lagrange_equations_equal_model_md_symbolically() {
             // exactly zero, term by term.
             assert!(
                 diff.is_zero(),
-                "equation of {coord}: derived − MODEL.md = {}",
+                "equation of {coord}: derived − docs/model.md = {}",
                 diff.to_text(&|s| sys.sym_name(s))
             );
         }

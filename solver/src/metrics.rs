@@ -26,7 +26,7 @@
 //! On the exact path only three dot products per grid point are needed for the ends; the full
 //! Taylor polynomial is built on the ~20 % of steps where an event may lie.
 //!
-//! ## Definitions (MODEL.md)
+//! ## Definitions (docs/model.md)
 //! - peak: max |y| over [0, T], attained at an extremum or at an end of the window;
 //! - second peak: the largest |y| among the extrema of the sign opposite to the main peak that
 //!   come after it (the overshoot; same-sign wiggles are not peaks; the window end is not an

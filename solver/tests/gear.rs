@@ -1,5 +1,5 @@
-//! The whole chain on a private copy of the Fokker 100 gear (MODEL.md starting point): the
-//! response numbers MODEL.md reports for it, and the three methods' agreement.
+//! The whole chain on a private copy of the Fokker 100 gear (docs/model.md starting point): the
+//! response numbers docs/model.md reports for it, and the three methods' agreement.
 
 mod common;
 
@@ -16,7 +16,7 @@ fn default_device_reproduces_model_md_numbers() {
     let spec = ResponseSpec::<8>::paper(PSI, ALPHA).unwrap();
     let m = evaluate_response_exact(&a, &spec, &ExactSettings::default()).unwrap();
     eprintln!("default device: {m:?}");
-    // MODEL.md prints ψ_peak 0.01468, t_settle 0.1106, second peak 0.00372 for this set:
+    // docs/model.md prints ψ_peak 0.01468, t_settle 0.1106, second peak 0.00372 for this set:
     // half a unit of the last printed digit each.
     assert!((m.peak - 0.01468).abs() <= 0.5e-5, "peak {}", m.peak);
     assert!((m.settling_time().unwrap() - 0.1106).abs() <= 0.5e-4);

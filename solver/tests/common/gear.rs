@@ -1,4 +1,4 @@
-//! A private hand-written copy of the Fokker 100 gear (MODEL.md equations 6–10, default
+//! A private hand-written copy of the Fokker 100 gear (docs/model.md equations 6–10, default
 //! spring ∥ damper device) at the starting-point parameters, for tests and benches only.
 //!
 //! States: x = [ψ, η, φ, ψ′, η′, φ′, α, ε].
@@ -10,7 +10,7 @@ pub const PSI: usize = 0;
 /// Index of α.
 pub const ALPHA: usize = 6;
 
-/// The starting-point parameters of MODEL.md (full precision from starting-point.json).
+/// The starting-point parameters of docs/model.md (full precision from data/starting-point.json).
 #[derive(Clone, Copy, Debug)]
 pub struct Gear {
     pub i_psi: f64,
