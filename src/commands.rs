@@ -479,8 +479,8 @@ pub fn write_scan(
         write_line(
             out,
             &format!(
-                "  crossing at {:.6} m/s ({})",
-                c.speed,
+                "  crossing at {} m/s ({})",
+                num(c.speed, 6),
                 if c.becomes_unstable {
                     "unstable above"
                 } else {

@@ -659,7 +659,11 @@ fn scan_status(scan: &solver::StabilityScan, margin: f64) -> String {
 /// A speed to 6 significant digits, without trailing noise from the root finder.
 fn fmt_speed(v: f64) -> String {
     let s = format!("{v:.6e}");
-    s.parse::<f64>().map_or(s, |x| format!("{x}"))
+    // Plain decimals only for ordinary magnitudes: 1e-31 must not print 31 zeros.
+    match s.parse::<f64>() {
+        Ok(x) if x == 0.0 || (1e-4..1e7).contains(&x.abs()) => format!("{x}"),
+        _ => s,
+    }
 }
 
 fn check_speed_range(range: (f64, f64)) -> Result<(), StudyError> {
