@@ -143,8 +143,22 @@ fn other_devices_derive_and_respond() {
 
 #[test]
 fn bad_devices_and_values_are_named() {
-    let e = RuntimeGear::new("(spring(k) | inerter(b)) + damper(c)").unwrap_err();
-    assert!(e.to_string().contains("does not derive"), "{e}");
+    // The example device: its node mass matrix is singular (an inerter between two
+    // massless nodes), yet it derives since the reduction changes coordinates: 7 gear states
+    // + max(deg N, deg D) = 3 of K(s) = c s (k + b s²) / (b s² + c s + k).
+    let g = RuntimeGear::new("(spring(k) | inerter(b)) + damper(c)").unwrap();
+    assert_eq!(g.state_count(), 10);
+    let o = shimmy(&[
+        "simulate",
+        "--device",
+        "(spring(k) | inerter(b)) + damper(c)",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let e = RuntimeGear::new("spring(k) | valve(c)").unwrap_err();
     assert!(e.to_string().contains("column 13"), "{e}");
     let e = RuntimeGear::new("spring(psi)").unwrap_err();
@@ -272,19 +286,11 @@ fn cli_errors_are_one_line_naming_the_item() {
     for (args, needle) in [
         (
             vec!["simulate", "--layout", "s1", "--set", "b=-5"],
-            "'b' is not used",
+            "'b' (inertance) is not in layout 's1'",
         ),
         (
             vec!["simulate", "--device", S1, "--set", "b=1"],
             "unknown parameter 'b'",
-        ),
-        (
-            vec![
-                "simulate",
-                "--device",
-                "(spring(k) | inerter(b)) + damper(c)",
-            ],
-            "does not derive",
         ),
         (
             vec!["optimise", "--device", S1, "--vary", "q=1:2"],
