@@ -5,18 +5,25 @@
 //! Inputs are seeded (a fixed state drawn by ChaCha8 from seed 2024) and every model is built
 //! outside the timed closure unless building it is what is timed.
 //!
+//! The hand-written reference is `tests/common/hand.rs`, included here with `#[path]` (the
+//! product does not contain it); the optimisation group runs it through the study's
+//! [`GearModel`] trait by a small adapter, so both sides take the same optimiser path.
+//!
 //! Run: `cargo bench --bench models` (figures), `cargo bench --bench models -- --quick` (CI).
+
+#[path = "../tests/common/hand.rs"]
+mod hand;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use nalgebra::SVector;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use shimmy::device_opt::{self, DeviceOptSettings};
+use hand::{FokkerS1, FokkerS2};
+use shimmy::device_opt::{self, DeviceOptSettings, Vary};
 use shimmy::experiment::Experiment;
-use shimmy::fokker::{Backend, GearBuild};
+use shimmy::gear::model::{CompiledSpec, GearModel, ModelError};
 use shimmy::gear::{Fokker100Default, Fokker100S1, Fokker100S2};
 use shimmy::gear::{GearParams, Layout};
-use shimmy::hand::{FokkerS1, FokkerS2};
 use shimmy::paper::Case;
 use shimmy::study;
 use solver::integrate::{Dp5Settings, Rk4Settings};
@@ -32,6 +39,71 @@ fn gear(layout: Layout) -> GearParams {
         Case::Default
     };
     study::paper_device(case).fitted_to(&GearParams::default())
+}
+
+/// The generated parameter struct of `M` with every value of `p` that `M` has.
+fn generated_params<M: CompiledSpec>(p: &GearParams) -> M::Params {
+    let mut q = M::default_params();
+    for (name, value) in p.values() {
+        if M::get(&q, name).is_some() {
+            M::set(&mut q, name, value).unwrap();
+        }
+    }
+    q
+}
+
+/// The generated model `M` at `p`.
+fn generated<M: CompiledSpec>(p: &GearParams) -> M {
+    M::build(generated_params::<M>(p)).unwrap()
+}
+
+/// The hand-written reference behind the study's trait: its parameters are `GearParams`'s,
+/// its state matrix the hand-typed one.
+#[derive(Debug, Clone)]
+struct HandGear {
+    p: GearParams,
+    layout: Layout,
+}
+
+impl GearModel for HandGear {
+    fn name(&self) -> String {
+        format!("hand {}", self.layout)
+    }
+    fn param_names(&self) -> Vec<String> {
+        GearParams::NAMES.iter().map(|s| s.to_string()).collect()
+    }
+    fn get(&self, name: &str) -> Option<f64> {
+        self.p.get(name)
+    }
+    fn set(&mut self, name: &str, value: f64) -> Result<(), ModelError> {
+        self.p.set(name, value);
+        Ok(())
+    }
+    fn state_names(&self) -> Vec<String> {
+        shimmy::gear::params::state_names(self.layout)
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    }
+    fn state_matrix_into(&self, a: &mut [f64]) -> Result<(), ModelError> {
+        let m = hand::state_matrix(&self.p, self.layout).map_err(|e| ModelError::StateMatrix {
+            model: self.name(),
+            why: e.to_string(),
+        })?;
+        let n = m.nrows();
+        for i in 0..n {
+            for j in 0..n {
+                a[i * n + j] = m[(i, j)];
+            }
+        }
+        Ok(())
+    }
+    fn initial_state(&self) -> Vec<f64> {
+        Vec::new()
+    }
+    fn boxed_clone(&self) -> Box<dyn GearModel> {
+        Box::new(self.clone())
+    }
 }
 
 fn random_state<const N: usize>() -> SVector<f64, N> {
@@ -60,7 +132,7 @@ fn rhs(c: &mut Criterion) {
     bench_rhs_of(
         &mut g,
         BenchmarkId::new("generated", "default"),
-        &Fokker100Default::build(&p1).unwrap(),
+        &generated::<Fokker100Default>(&p1),
     );
     bench_rhs_of(
         &mut g,
@@ -70,7 +142,7 @@ fn rhs(c: &mut Criterion) {
     bench_rhs_of(
         &mut g,
         BenchmarkId::new("generated", "s1"),
-        &Fokker100S1::build(&p1).unwrap(),
+        &generated::<Fokker100S1>(&p1),
     );
     bench_rhs_of(
         &mut g,
@@ -80,7 +152,7 @@ fn rhs(c: &mut Criterion) {
     bench_rhs_of(
         &mut g,
         BenchmarkId::new("generated", "s2"),
-        &Fokker100S2::build(&p2).unwrap(),
+        &generated::<Fokker100S2>(&p2),
     );
     bench_rhs_of(
         &mut g,
@@ -93,26 +165,27 @@ fn rhs(c: &mut Criterion) {
 fn state_matrix(c: &mut Criterion) {
     let mut g = c.benchmark_group("state_matrix");
     let (p1, p2) = (gear(Layout::S1), gear(Layout::S2));
+    // The generated side builds from its own parameter struct (filled outside the timing),
+    // as the study's presets do; the hand side from `GearParams`.
+    let (q0, q1, q2) = (
+        generated_params::<Fokker100Default>(&p1),
+        generated_params::<Fokker100S1>(&p1),
+        generated_params::<Fokker100S2>(&p2),
+    );
     g.bench_function(BenchmarkId::new("generated", "default"), |b| {
-        b.iter(|| {
-            black_box(
-                Fokker100Default::build(black_box(&p1))
-                    .unwrap()
-                    .state_matrix(),
-            )
-        })
+        b.iter(|| black_box(Fokker100Default::new(black_box(q0.clone())).unwrap().state_matrix()))
     });
     g.bench_function(BenchmarkId::new("hand", "default"), |b| {
         b.iter(|| black_box(FokkerS1::new(black_box(&p1)).unwrap().state_matrix()))
     });
     g.bench_function(BenchmarkId::new("generated", "s1"), |b| {
-        b.iter(|| black_box(Fokker100S1::build(black_box(&p1)).unwrap().state_matrix()))
+        b.iter(|| black_box(Fokker100S1::new(black_box(q1.clone())).unwrap().state_matrix()))
     });
     g.bench_function(BenchmarkId::new("hand", "s1"), |b| {
         b.iter(|| black_box(FokkerS1::new(black_box(&p1)).unwrap().state_matrix()))
     });
     g.bench_function(BenchmarkId::new("generated", "s2"), |b| {
-        b.iter(|| black_box(Fokker100S2::build(black_box(&p2)).unwrap().state_matrix()))
+        b.iter(|| black_box(Fokker100S2::new(black_box(q2.clone())).unwrap().state_matrix()))
     });
     g.bench_function(BenchmarkId::new("hand", "s2"), |b| {
         b.iter(|| black_box(FokkerS2::new(black_box(&p2)).unwrap().state_matrix()))
@@ -161,32 +234,44 @@ fn cost_evaluation(c: &mut Criterion) {
         &mut g,
         "generated",
         "default",
-        &Fokker100Default::build(&p1).unwrap(),
+        &generated::<Fokker100Default>(&p1),
     );
     bench_cost_of(&mut g, "hand", "default", &FokkerS1::new(&p1).unwrap());
-    bench_cost_of(&mut g, "generated", "s1", &Fokker100S1::build(&p1).unwrap());
+    bench_cost_of(&mut g, "generated", "s1", &generated::<Fokker100S1>(&p1));
     bench_cost_of(&mut g, "hand", "s1", &FokkerS1::new(&p1).unwrap());
-    bench_cost_of(&mut g, "generated", "s2", &Fokker100S2::build(&p2).unwrap());
+    bench_cost_of(&mut g, "generated", "s2", &generated::<Fokker100S2>(&p2));
     bench_cost_of(&mut g, "hand", "s2", &FokkerS2::new(&p2).unwrap());
     g.finish();
 }
 
+/// The study's device optimiser (`optimise_model`, as `optimise_device` calls it) on the
+/// generated preset and on the hand-written reference, both behind `GearModel`.
 fn optimisation(c: &mut Criterion) {
     let mut g = c.benchmark_group("optimisation");
     g.sample_size(10);
-    let gear = GearParams::default();
-    let start = study::paper_device(Case::Default);
+    let exp = Experiment::default();
+    let settings = DeviceOptSettings::default();
     for (layout, name) in [(Layout::S1, "s1"), (Layout::S2, "s2")] {
-        for (backend, bname) in [(Backend::Generated, "generated"), (Backend::Hand, "hand")] {
-            let exp = Experiment {
-                backend,
-                ..Default::default()
-            };
-            let settings = DeviceOptSettings::default();
-            g.bench_function(BenchmarkId::new(bname, name), |b| {
+        // optimise_device's start: the default damper, b from the settings for S2.
+        let mut p = study::paper_device(Case::Default).fitted_to(&GearParams::default());
+        let mut vary = vec![
+            Vary::new("k", settings.k_bounds),
+            Vary::new("c", settings.c_bounds),
+        ];
+        if layout.has_inerter() {
+            p.b = settings.b_start;
+            vary.push(Vary::new("b", settings.b_bounds));
+        }
+        let models: [(&str, Box<dyn GearModel>); 2] = [
+            ("generated", shimmy::gear::preset(layout, &p).unwrap()),
+            ("hand", Box::new(HandGear { p, layout })),
+        ];
+        for (bname, model) in &models {
+            g.bench_function(BenchmarkId::new(*bname, name), |b| {
                 b.iter(|| {
                     black_box(
-                        device_opt::optimise_device(&gear, layout, start, &exp, &settings).unwrap(),
+                        device_opt::optimise_model(model.as_ref(), &vary, &exp, &settings)
+                            .unwrap(),
                     )
                 })
             });

@@ -6,8 +6,8 @@
 //!
 //! Run: `cargo run --release --example new_device`.
 
-use shimmy::device_opt::{DeviceOptSettings, Vary, optimise_model};
-use shimmy::experiment::Experiment;
+use shimmy::study::device_opt::{DeviceOptSettings, Vary, optimise_model};
+use shimmy::study::experiment::Experiment;
 use shimmy::gear::model::{Compiled, GearModel};
 
 shimmy::fokker100! {
@@ -36,21 +36,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
 
     let vary = [
-        Vary {
-            name: "k".into(),
-            lo: 1e4,
-            hi: 1e8,
-        },
-        Vary {
-            name: "c".into(),
-            lo: 1e2,
-            hi: 1e6,
-        },
-        Vary {
-            name: "b".into(),
-            lo: 1.0,
-            hi: 1e4,
-        },
+        Vary::new("k", (1e4, 1e8)),
+        Vary::new("c", (1e2, 1e6)),
+        Vary::new("b", (1.0, 1e4)),
     ];
     let best = optimise_model(&model, &vary, &experiment, &settings)?;
     for (name, value) in &best.values {

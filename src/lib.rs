@@ -1,21 +1,24 @@
 //! # shimmy
 //!
-//! The Fokker 100 main-landing-gear model, the paper's study and its report.
+//! The Fokker 100 main-landing-gear model, the paper's study and its report, in layers that
+//! data flows through one way:
+//!
+//! - [`gear`]: gear models behind one trait ([`gear::model::GearModel`]): the built-in specs
+//!   compiled by `model!`, a device derived at run time, a whole spec file;
+//! - [`study`]: the experiment, device optimisation, stability, calibration and the paper's
+//!   study, on any gear model (through the solver);
+//! - [`report`]: tables, CSV and SVG figures from plain data;
+//! - [`cli`]: the `shimmy` command line;
+//! - [`search`]: the structure search over device networks.
 #![warn(missing_docs)]
 
-pub mod calibration;
 pub mod cli;
-pub mod commands;
-pub mod device_opt;
-pub mod experiment;
-pub mod fokker;
 pub mod gear;
-pub mod hand;
-pub mod options;
-pub mod paper;
-pub mod params_io;
 pub mod report;
-pub mod reproduce;
 pub mod search;
-pub mod spec_commands;
 pub mod study;
+
+// The modules' former top-level paths, so that code written against them (other branches of
+// the repository) keeps compiling; new code uses the layered paths above.
+pub use cli::{commands, options, params_io, spec_commands};
+pub use study::{calibration, device_opt, experiment, paper};

@@ -170,3 +170,31 @@ fn stability_json_reports_the_critical_speed() {
     assert!(v["modes"].as_array().unwrap().len() >= 4);
     assert!(v.get("critical_speed").is_some());
 }
+
+#[test]
+fn clap_usage_errors_are_one_line_with_the_suggestion_and_the_help_hint() {
+    for (args, needles) in [
+        (
+            vec!["simulate", "--layot", "s1"],
+            vec!["'--layot'", "'--layout'", "try '--help'"],
+        ),
+        (
+            vec!["simulate", "--layout", "s3"],
+            vec!["'s3'", "s1", "try '--help'"],
+        ),
+        (vec!["simulat"], vec!["'simulat'", "'simulate'", "try '--help'"]),
+    ] {
+        let o = shimmy(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.starts_with("error: "), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{args:?}: expected {n} in {err}");
+        }
+    }
+    // --help is an answer: exit 0, the usage on stdout.
+    let o = shimmy(&["simulate", "--help"]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("Usage:"));
+}

@@ -2,7 +2,10 @@
 
 use nalgebra::SVector;
 use shimmy::gear::GearParams;
-use shimmy::hand::{FokkerS1, FokkerS2};
+#[path = "common/hand.rs"]
+mod hand;
+
+use hand::{FokkerS1, FokkerS2};
 use solver::integrate::{Dp5Settings, Rk4Settings, integrate_dp5, integrate_rk4};
 use solver::{DenseOutput, ExactSettings, LinearModel, propagate_exact, stability};
 
@@ -77,4 +80,33 @@ fn starting_point_gear_is_stable_at_50_m_per_s() {
         (max_re + 9.0).abs() < 0.05,
         "max Re λ = {max_re}, docs/model.md says −9.0"
     );
+}
+
+#[test]
+fn the_reference_names_bad_parameters() {
+    use hand::GearParamError;
+    let p = GearParams {
+        sigma: 0.0,
+        ..Default::default()
+    };
+    assert_eq!(
+        FokkerS1::new(&p).unwrap_err(),
+        GearParamError::NotPositive {
+            name: "sigma",
+            value: 0.0
+        }
+    );
+    let p = GearParams {
+        m1: f64::NAN,
+        ..Default::default()
+    };
+    assert!(matches!(
+        FokkerS1::new(&p),
+        Err(GearParamError::NotFinite { name: "m1", .. })
+    ));
+    // S2 needs an inerter: b = 0 would make ε massless with the wrong state count.
+    assert!(matches!(
+        FokkerS2::new(&GearParams::default()),
+        Err(GearParamError::NotPositive { name: "b", .. })
+    ));
 }

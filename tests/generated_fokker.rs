@@ -1,4 +1,4 @@
-//! The generated Fokker 100 models against the hand-written reference (`shimmy::hand`, typed
+//! The generated Fokker 100 models against the hand-written reference (`tests/common/hand.rs`, typed
 //! from docs/model.md's equations independently of the spec and the macro).
 
 use nalgebra::DMatrix;
@@ -10,7 +10,8 @@ use shimmy::gear::{
     Fokker100S2Params,
 };
 use shimmy::gear::{GearParams, Layout};
-use shimmy::hand;
+#[path = "common/hand.rs"]
+mod hand;
 use solver::{OdeModel, StateNames};
 
 /// Relative agreement demanded of every entry: both sides evaluate the same closed-form

@@ -2,7 +2,7 @@
 //! time, behind the same `GearModel` trait as the compiled presets.
 //!
 //! References: the compiled S1/S2 specs (derived by `model!` at compile time) and the
-//! hand-written equations of `shimmy::hand` (typed from docs/model.md), both independent of
+//! hand-written equations of `tests/common/hand.rs` (typed from docs/model.md), both independent of
 //! the run-time derivation. Tolerance 1e-12 relative to the largest |entry|: the three are
 //! the same arithmetic in different order, so they agree to a few ulps of A's largest
 //! entries (~1e7); 1e-12 leaves three decades of room and still catches any wrong term.
@@ -11,7 +11,8 @@ use shimmy::experiment::Experiment;
 use shimmy::gear::model::{Compiled, GearModel};
 use shimmy::gear::runtime::RuntimeGear;
 use shimmy::gear::{Fokker100S1, Fokker100S2, GearParams, Layout, preset};
-use shimmy::hand;
+#[path = "common/hand.rs"]
+mod hand;
 use std::process::Command;
 
 const S1: &str = "spring(k) | damper(c)";

@@ -325,6 +325,16 @@ impl<M: CompiledSpec> GearModel for Compiled<M> {
         self.params = p;
         Ok(())
     }
+    fn set_all(&mut self, values: &[(String, f64)]) -> Result<(), ModelError> {
+        // One validated build for the whole set (an optimiser sets every variable per call).
+        let mut p = self.params.clone();
+        for (name, value) in values {
+            M::set(&mut p, name, *value)?;
+        }
+        self.model = M::build(p.clone())?;
+        self.params = p;
+        Ok(())
+    }
     fn state_names(&self) -> Vec<String> {
         M::state_names().iter().map(|s| s.to_string()).collect()
     }

@@ -149,30 +149,6 @@ impl Default for GearParams {
     }
 }
 
-/// A parameter value the hand-written model cannot use.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum GearParamError {
-    /// The value is NaN or infinite.
-    #[error("parameter '{name}' is not finite ({value})")]
-    NotFinite {
-        /// The parameter's name.
-        name: &'static str,
-        /// The offending value.
-        value: f64,
-    },
-    /// The value must be strictly positive.
-    #[error("parameter '{name}' must be positive, got {value}")]
-    NotPositive {
-        /// The parameter's name.
-        name: &'static str,
-        /// The offending value.
-        value: f64,
-    },
-    /// The coupled ψ–η–φ mass matrix is singular.
-    #[error("the psi-eta-phi mass matrix is singular for these parameters")]
-    SingularMass,
-}
-
 impl GearParams {
     /// docs/model.md's Table 1 with docs/model.md's identified starting point
     /// (`data/starting-point.json`, a copy of the project's starting point) for the unknowns,
@@ -298,34 +274,50 @@ impl GearParams {
         *slot = value;
         true
     }
+}
 
-    /// Checks what the layout's equations need: every value finite; inertias, masses, σ, V, r
-    /// and F_z0 positive; c positive when ε is first-order (it divides ε̇), b positive for S2.
-    pub fn validate(&self, layout: Layout) -> Result<(), GearParamError> {
-        for (name, value) in self.values() {
-            if !value.is_finite() {
-                return Err(GearParamError::NotFinite { name, value });
-            }
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_values_get_and_set_agree() {
+        let mut p = GearParams::default();
+        let names: Vec<_> = p.values().iter().map(|(n, _)| *n).collect();
+        assert_eq!(names, GearParams::NAMES);
+        for (i, name) in GearParams::NAMES.iter().enumerate() {
+            assert!(p.set(name, 1000.0 + i as f64), "{name} not settable");
         }
-        let mut positive = vec![
-            ("I_psi_tot", self.I_psi_tot),
-            ("I_phi", self.I_phi),
-            ("m_f", self.m_f),
-            ("sigma", self.sigma),
-            ("V", self.V),
-            ("r", self.r),
-            ("F_z0", self.F_z0),
-        ];
-        positive.push(if layout.has_inerter() {
-            ("b", self.b)
-        } else {
-            ("c", self.c)
-        });
-        for (name, value) in positive {
-            if value <= 0.0 {
-                return Err(GearParamError::NotPositive { name, value });
-            }
+        for (i, name) in GearParams::NAMES.iter().enumerate() {
+            assert_eq!(p.get(name), Some(1000.0 + i as f64), "{name}");
         }
-        Ok(())
+        assert!(!p.set("sigm", 1.0));
+        assert_eq!(p.get("Omega"), None);
+    }
+
+    #[test]
+    fn starting_point_sets_every_value_of_the_file() {
+        let text = include_str!("../../data/starting-point.json");
+        let map: serde_json::Map<String, serde_json::Value> = serde_json::from_str(text).unwrap();
+        assert_eq!(map.len(), 16);
+        let p = GearParams::starting_point();
+        for (name, value) in map {
+            assert_eq!(p.get(&name), value.as_f64(), "{name}");
+        }
+        // docs/model.md's printed starting point, spot-checked by hand.
+        assert_eq!(p.I_psi_tot, 72.2315939306741);
+        assert_eq!(p.tau1, 72.0);
+    }
+
+    #[test]
+    fn every_layout_builds_at_the_defaults_with_its_device() {
+        // `cli::options::layout_base` relies on it.
+        for layout in Layout::ALL {
+            let mut p = GearParams::default();
+            if layout.has_inerter() {
+                p.b = 318.71;
+            }
+            assert!(crate::gear::preset(layout, &p).is_ok(), "{layout}");
+        }
     }
 }

@@ -2,11 +2,11 @@
 //! `results.json`, CSV time histories and SVG figures equivalent to the paper's Figures 6–9,
 //! plus the geometry sweeps and a stability plot.
 
-use crate::cli::ReproduceArgs;
-use crate::experiment::TimeHistory;
+use super::ReproduceArgs;
+use crate::study::experiment::TimeHistory;
 use crate::gear::{GearParams, Layout};
-use crate::options::{self, CliError};
-use crate::paper::{self, Case};
+use super::options::{self, CliError};
+use crate::study::paper::{self, Case};
 use crate::report::svg::{ColourMap, HeatMap, LegendPosition, Plot, Scale, Series};
 use crate::report::table::{CaseRow, CaseTable, Comparison, ComparisonTable, Device, Pair};
 use crate::report::{self};
@@ -24,7 +24,10 @@ use std::time::Instant;
 pub fn run(args: &ReproduceArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let start = Instant::now();
     let gear = options::gear_params(&args.params, Layout::Default)?;
-    options::check_step_budget(&gear, Layout::Default)?;
+    options::check_step_budget(
+        options::layout_model(&gear, Layout::Default)?.as_ref(),
+        options::layout_base(Layout::Default).as_ref(),
+    )?;
     let exp = options::experiment(&args.params)?;
     let staging = Staging::create(&args.out)?;
     let quiet = args.quiet;
@@ -34,7 +37,7 @@ pub fn run(args: &ReproduceArgs, out: &mut dyn Write) -> Result<(), CliError> {
         }
     };
     let written = (|| {
-        let results = study::reproduce(&gear, &exp, &mut progress).map_err(CliError::msg)?;
+        let results = study::reproduce(&gear, &exp, &mut progress).map_err(CliError::from)?;
         progress("writing results");
         let dir = staging.dir.as_path();
         write_json(&results, &gear, &dir.join("results.json"))?;
@@ -59,7 +62,7 @@ pub fn run(args: &ReproduceArgs, out: &mut dyn Write) -> Result<(), CliError> {
         args.out.display(),
         start.elapsed().as_secs_f64()
     )
-    .map_err(CliError::msg)
+    .map_err(CliError::from)
 }
 
 /// A temporary output folder beside the destination, renamed into place by [`Staging::commit`].
@@ -71,16 +74,16 @@ struct Staging {
 impl Staging {
     fn create(dest: &Path) -> Result<Self, CliError> {
         let cannot =
-            |e: std::io::Error| CliError(format!("cannot write to {}: {e}", dest.display()));
+            |e: std::io::Error| CliError::Usage(format!("cannot write to {}: {e}", dest.display()));
         if dest.exists() && !dest.is_dir() {
-            return Err(CliError(format!(
+            return Err(CliError::Usage(format!(
                 "cannot write to {}: it exists and is not a folder",
                 dest.display()
             )));
         }
         let name = dest
             .file_name()
-            .ok_or_else(|| CliError(format!("--out {} names no folder", dest.display())))?
+            .ok_or_else(|| CliError::Usage(format!("--out {} names no folder", dest.display())))?
             .to_string_lossy()
             .into_owned();
         let parent = match dest.parent() {
@@ -107,7 +110,7 @@ impl Staging {
     /// Moves the old destination aside, renames the new folder into place, removes the old.
     fn commit(self) -> Result<(), CliError> {
         let fail = |e: std::io::Error| {
-            CliError(format!(
+            CliError::Usage(format!(
                 "cannot move the results into {}: {e}",
                 self.dest.display()
             ))
@@ -215,7 +218,7 @@ fn print_tables(r: &StudyResults, out: &mut dyn Write) -> Result<(), CliError> {
                 14.0,
             ),
         ));
-    writeln!(out, "{t2}\n{t3}\n{devices}\n{other}").map_err(CliError::msg)?;
+    writeln!(out, "{t2}\n{t3}\n{devices}\n{other}").map_err(CliError::from)?;
     let infeasible: Vec<&str> = r
         .cases
         .iter()
@@ -228,7 +231,7 @@ fn print_tables(r: &StudyResults, out: &mut dyn Write) -> Result<(), CliError> {
             "INFEASIBLE: {}: no device met the constraints; the rows so marked show the least-violating point found, not an optimum",
             infeasible.join(", ")
         )
-        .map_err(CliError::msg)?;
+        .map_err(CliError::from)?;
     }
     for c in &r.cases[1..] {
         writeln!(
@@ -246,7 +249,7 @@ fn print_tables(r: &StudyResults, out: &mut dyn Write) -> Result<(), CliError> {
                 .collect::<Vec<_>>()
                 .join(" -> ")
         )
-        .map_err(CliError::msg)?;
+        .map_err(CliError::from)?;
     }
     for (name, c) in [("s1_dagger", Case::S1Dagger), ("s2_dagger", Case::S2Dagger)] {
         if let Some(d) = v1_difference(r, name) {
@@ -256,10 +259,10 @@ fn print_tables(r: &StudyResults, out: &mut dyn Write) -> Result<(), CliError> {
                 case(r, c).label,
                 100.0 * d
             )
-            .map_err(CliError::msg)?;
+            .map_err(CliError::from)?;
         }
     }
-    writeln!(out, "stability (default device): {}", r.stability.status).map_err(CliError::msg)
+    writeln!(out, "stability (default device): {}", r.stability.status).map_err(CliError::from)
 }
 
 /// max_t |v₁(case) − v₁(default)| / max_t |v₁(default)| (v₁ = σ α: σ cancels).
@@ -279,7 +282,7 @@ fn write_json(r: &StudyResults, gear: &GearParams, path: &Path) -> Result<(), Cl
     for c in &r.cases {
         root.insert(
             c.key.to_string(),
-            serde_json::to_value(c).map_err(CliError::msg)?,
+            serde_json::to_value(c).map_err(CliError::from)?,
         );
     }
     root.insert(
@@ -288,11 +291,11 @@ fn write_json(r: &StudyResults, gear: &GearParams, path: &Path) -> Result<(), Cl
     );
     root.insert(
         "stability_map".into(),
-        serde_json::to_value(&r.stability_map).map_err(CliError::msg)?,
+        serde_json::to_value(&r.stability_map).map_err(CliError::from)?,
     );
     root.insert(
         "stability".into(),
-        serde_json::to_value(&r.stability).map_err(CliError::msg)?,
+        serde_json::to_value(&r.stability).map_err(CliError::from)?,
     );
     root.insert("band".into(), json!(r.band));
     root.insert(
@@ -305,33 +308,23 @@ fn write_json(r: &StudyResults, gear: &GearParams, path: &Path) -> Result<(), Cl
         ),
     );
     let text =
-        serde_json::to_string_pretty(&serde_json::Value::Object(root)).map_err(CliError::msg)?;
+        serde_json::to_string_pretty(&serde_json::Value::Object(root)).map_err(CliError::from)?;
     std::fs::write(path, text + "\n")
-        .map_err(|e| CliError(format!("cannot write {}: {e}", path.display())))
+        .map_err(|source| CliError::Write {
+            path: path.display().to_string(),
+            source,
+        })
 }
 
-/// The report's time history of every state.
-fn to_report(h: &TimeHistory) -> Result<report::TimeHistory, CliError> {
-    let mut out = report::TimeHistory::new(h.t.clone()).map_err(CliError::msg)?;
-    for (j, name) in h.names.iter().enumerate() {
-        out.push(name.as_str(), h.states.iter().map(|row| row[j]).collect())
-            .map_err(CliError::msg)?;
-    }
-    Ok(out)
-}
 
-/// Writes `h` (t and every state) as CSV.
-pub fn write_csv(h: &TimeHistory, path: &Path) -> Result<(), CliError> {
-    report::csv::write_file(&to_report(h)?, path).map_err(CliError::msg)
-}
 
 fn write_csv_with_v1(h: &TimeHistory, gear: &GearParams, path: &Path) -> Result<(), CliError> {
-    let mut rh = to_report(h)?;
+    let mut rh = super::output::to_report(h)?;
     if let Some(alpha) = h.column("alpha") {
         rh.push("v1", alpha.iter().map(|a| gear.sigma * a).collect())
-            .map_err(CliError::msg)?;
+            .map_err(CliError::from)?;
     }
-    report::csv::write_file(&rh, path).map_err(CliError::msg)
+    report::csv::write_file(&rh, path).map_err(CliError::from)
 }
 
 fn history<'a>(r: &'a StudyResults, name: &str) -> Option<&'a TimeHistory> {
@@ -347,7 +340,7 @@ fn psi_series(r: &StudyResults, name: &str, label: &str) -> Option<Series> {
 }
 
 fn write_figures(r: &StudyResults, gear: &GearParams, dir: &Path) -> Result<(), CliError> {
-    let fig = |plot: Plot, file: &str| plot.write_svg(&dir.join(file)).map_err(CliError::msg);
+    let fig = |plot: Plot, file: &str| plot.write_svg(&dir.join(file)).map_err(CliError::from);
     let band = r.band;
     let psi_plot = |title: &str, names: &[(&str, String)]| {
         let mut p = Plot::new()
@@ -461,5 +454,5 @@ fn write_figures(r: &StudyResults, gear: &GearParams, dir: &Path) -> Result<(), 
         .contour(0.0, Some("stability boundary"))
         .point(gear.V, case(r, Case::Default).c, "default device");
     map.write_svg(&dir.join("stability_map.svg"))
-        .map_err(CliError::msg)
+        .map_err(CliError::from)
 }

@@ -1,7 +1,9 @@
 //! The Fokker 100 main-gear model written by hand from docs/model.md's equations 6–10.
 //!
 //! This is the independent reference the generated models are checked against (to 1e-12) and
-//! benchmarked against. Nothing here is derived: every coefficient is typed from the equations.
+//! benchmarked against, and nothing else: it lives beside the tests (`tests/common/`) and is
+//! included by the tests and benches that need it with `#[path]`, so the product cannot call
+//! it. Nothing here is derived: every coefficient is typed from the equations.
 //!
 //! With q = (ψ, η, φ), the mechanical equations 6–8 read M q̈ + C q̇ + K q + t α + d ε = 0 with
 //!
@@ -21,7 +23,9 @@
 //! σ α̇ = V (ψ − α) + (f_a + r f_a′) η̇ + r φ̇ + (e − a) ψ̇. The device (eq. 10):
 //! b ε̈ + c ε̇ + k ε = k_ψ (ψ − ε), with b = 0 for the default damper and S1 (ε first-order).
 
-use crate::gear::params::{GearParamError, GearParams, Layout, STATE_NAMES_S1, STATE_NAMES_S2};
+#![allow(dead_code)] // each including test or bench uses part of it
+
+use shimmy::gear::params::{GearParams, Layout, STATE_NAMES_S1, STATE_NAMES_S2};
 use nalgebra::{DMatrix, Matrix3, SMatrix, SVector, Vector3};
 use solver::{LinearModel, OdeModel, StateNames};
 
@@ -82,9 +86,9 @@ fn mechanics(p: &GearParams) -> Mechanics {
     }
 }
 
-/// The state matrix A of `layout`, states ordered as [`state_names`](crate::gear::params::state_names).
+/// The state matrix A of `layout`, states ordered as `shimmy::gear::params::state_names`.
 ///
-/// Returns an error if a parameter is unusable (see [`GearParams::validate`]).
+/// Returns an error if a parameter is unusable (see [`validate`]).
 pub fn state_matrix(p: &GearParams, layout: Layout) -> Result<DMatrix<f64>, GearParamError> {
     Ok(match layout {
         Layout::Default | Layout::S1 => {
@@ -139,7 +143,7 @@ pub struct FokkerS1 {
 impl FokkerS1 {
     /// Builds the model; ε̇ = (k_ψ ψ − (k_ψ + k) ε) / c.
     pub fn new(p: &GearParams) -> Result<Self, GearParamError> {
-        p.validate(Layout::S1)?;
+        validate(p, Layout::S1)?;
         let rows = acceleration_rows(p)?;
         let mut a = SMatrix::<f64, 8, 8>::zeros();
         for i in 0..3 {
@@ -220,7 +224,7 @@ pub struct FokkerS2 {
 impl FokkerS2 {
     /// Builds the model; ε̈ = (k_ψ (ψ − ε) − c ε̇ − k ε) / b.
     pub fn new(p: &GearParams) -> Result<Self, GearParamError> {
-        p.validate(Layout::S2)?;
+        validate(p, Layout::S2)?;
         let rows = acceleration_rows(p)?;
         // States: 0..3 q, 3 ε, 4..7 q̇, 7 ε̇, 8 α.
         let mut a = SMatrix::<f64, 9, 9>::zeros();
@@ -294,64 +298,57 @@ impl StateNames for FokkerS2 {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+/// A parameter value the hand-written model cannot use.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GearParamError {
+    /// The value is NaN or infinite.
+    #[error("parameter '{name}' is not finite ({value})")]
+    NotFinite {
+        /// The parameter's name.
+        name: &'static str,
+        /// The offending value.
+        value: f64,
+    },
+    /// The value must be strictly positive.
+    #[error("parameter '{name}' must be positive, got {value}")]
+    NotPositive {
+        /// The parameter's name.
+        name: &'static str,
+        /// The offending value.
+        value: f64,
+    },
+    /// The coupled ψ–η–φ mass matrix is singular.
+    #[error("the psi-eta-phi mass matrix is singular for these parameters")]
+    SingularMass,
+}
 
-    #[test]
-    fn names_values_get_and_set_agree() {
-        let mut p = GearParams::default();
-        let names: Vec<_> = p.values().iter().map(|(n, _)| *n).collect();
-        assert_eq!(names, GearParams::NAMES);
-        for (i, name) in GearParams::NAMES.iter().enumerate() {
-            assert!(p.set(name, 1000.0 + i as f64), "{name} not settable");
-        }
-        for (i, name) in GearParams::NAMES.iter().enumerate() {
-            assert_eq!(p.get(name), Some(1000.0 + i as f64), "{name}");
-        }
-        assert!(!p.set("sigm", 1.0));
-        assert_eq!(p.get("Omega"), None);
-    }
 
-    #[test]
-    fn starting_point_sets_every_value_of_the_file() {
-        let text = include_str!("../data/starting-point.json");
-        let map: serde_json::Map<String, serde_json::Value> = serde_json::from_str(text).unwrap();
-        assert_eq!(map.len(), 16);
-        let p = GearParams::starting_point();
-        for (name, value) in map {
-            assert_eq!(p.get(&name), value.as_f64(), "{name}");
+/// Checks what the layout's equations need: every value finite; inertias, masses, σ, V, r
+/// and F_z0 positive; c positive when ε is first-order (it divides ε̇), b positive for S2.
+pub fn validate(p: &GearParams, layout: Layout) -> Result<(), GearParamError> {
+    for (name, value) in p.values() {
+        if !value.is_finite() {
+            return Err(GearParamError::NotFinite { name, value });
         }
-        // docs/model.md's printed starting point, spot-checked by hand.
-        assert_eq!(p.I_psi_tot, 72.2315939306741);
-        assert_eq!(p.tau1, 72.0);
     }
-
-    #[test]
-    fn bad_parameters_are_named() {
-        let p = GearParams {
-            sigma: 0.0,
-            ..Default::default()
-        };
-        assert_eq!(
-            FokkerS1::new(&p).unwrap_err(),
-            GearParamError::NotPositive {
-                name: "sigma",
-                value: 0.0
-            }
-        );
-        let p = GearParams {
-            m1: f64::NAN,
-            ..Default::default()
-        };
-        assert!(matches!(
-            FokkerS1::new(&p),
-            Err(GearParamError::NotFinite { name: "m1", .. })
-        ));
-        // S2 needs an inerter: b = 0 would make ε massless with the wrong state count.
-        assert!(matches!(
-            FokkerS2::new(&GearParams::default()),
-            Err(GearParamError::NotPositive { name: "b", .. })
-        ));
+    let mut positive = vec![
+        ("I_psi_tot", p.I_psi_tot),
+        ("I_phi", p.I_phi),
+        ("m_f", p.m_f),
+        ("sigma", p.sigma),
+        ("V", p.V),
+        ("r", p.r),
+        ("F_z0", p.F_z0),
+    ];
+    positive.push(if layout.has_inerter() {
+        ("b", p.b)
+    } else {
+        ("c", p.c)
+    });
+    for (name, value) in positive {
+        if value <= 0.0 {
+            return Err(GearParamError::NotPositive { name, value });
+        }
     }
+    Ok(())
 }

@@ -16,9 +16,9 @@
 //! what they accept is strictly feasible. Each stage's result is then judged on the true
 //! constraints, re-evaluated.
 
-use crate::experiment::{Experiment, ExperimentError, Metrics};
+use crate::study::experiment::{Experiment, ExperimentError, Metrics};
 use crate::gear::{GearParams, Layout};
-use crate::paper;
+use crate::study::paper;
 use solver::optimise::{
     self, NelderMeadSettings, OptimError, PatternSearchSettings, Problem, RefineSettings, Space,
     Variable,
@@ -144,65 +144,14 @@ pub enum DeviceOptError {
     /// The model could not be evaluated at the result.
     #[error("{0}")]
     Experiment(#[from] ExperimentError),
-    /// Layout without a device to optimise... every layout has one; this guards S2's b.
-    #[error("{0}")]
-    Setting(String),
+    /// The list of parameters to vary is empty.
+    #[error("no parameter to vary")]
+    NothingToVary,
 }
 
-/// The device problem in the optimisers' terms.
-struct DeviceProblem<'a> {
-    gear: &'a GearParams,
-    layout: Layout,
-    experiment: &'a Experiment,
-    t_settle_max: f64,
-    second_peak_max: Option<f64>,
-}
-
-impl DeviceProblem<'_> {
-    fn device(&self, x: &[f64]) -> Device {
-        Device {
-            k: x[0],
-            c: x[1],
-            b: if self.layout.has_inerter() { x[2] } else { 0.0 },
-        }
-    }
-}
-
-impl Problem for DeviceProblem<'_> {
-    fn num_constraints(&self) -> usize {
-        1 + usize::from(self.second_peak_max.is_some())
-    }
-
-    fn evaluate(&mut self, x: &[f64], c: &mut [f64]) -> f64 {
-        let f = self.true_evaluate(x, c);
-        c.iter_mut().for_each(|ci| *ci += FEASIBILITY_MARGIN);
-        f
-    }
-}
-
-impl DeviceProblem<'_> {
-    /// The scaled objective and the true relative constraints (no margin).
-    fn true_evaluate(&self, x: &[f64], c: &mut [f64]) -> f64 {
-        let p = self.device(x).fitted_to(self.gear);
-        match self.experiment.psi(&p, self.layout) {
-            Ok(m) => {
-                let t_settle = m.settling_time().unwrap_or(self.experiment.window);
-                c[0] = (t_settle - self.t_settle_max) / self.t_settle_max;
-                if let Some(bound) = self.second_peak_max {
-                    c[1] = (m.second_peak - bound) / bound;
-                }
-                m.peak / paper::PSI_PEAK_NOMINAL
-            }
-            // A device the model rejects is infeasible, never optimal.
-            Err(_) => {
-                c.iter_mut().for_each(|ci| *ci = f64::INFINITY);
-                f64::INFINITY
-            }
-        }
-    }
-}
-
-/// Optimises the device of `layout` on gear `gear` from device `start`.
+/// Optimises the device of `layout` on gear `gear` from device `start` (b from
+/// `settings.b_start` when `start` has none): [`optimise_model`] on the layout's preset,
+/// varying k and c (and b with an inerter) over the settings' bounds.
 pub fn optimise_device(
     gear: &GearParams,
     layout: Layout,
@@ -210,115 +159,56 @@ pub fn optimise_device(
     experiment: &Experiment,
     settings: &DeviceOptSettings,
 ) -> Result<DeviceOptimum, DeviceOptError> {
-    let mut vars = vec![
-        Variable::log("k", settings.k_bounds.0, settings.k_bounds.1),
-        Variable::log("c", settings.c_bounds.0, settings.c_bounds.1),
+    let mut start = start;
+    if layout.has_inerter() && start.b <= 0.0 {
+        start.b = settings.b_start;
+    }
+    let model = crate::gear::preset(layout, &start.fitted_to(gear)).map_err(ExperimentError::from)?;
+    let mut vary = vec![
+        Vary::new("k", settings.k_bounds),
+        Vary::new("c", settings.c_bounds),
     ];
-    let mut x0 = vec![start.k, start.c];
     if layout.has_inerter() {
-        vars.push(Variable::log("b", settings.b_bounds.0, settings.b_bounds.1));
-        x0.push(if start.b > 0.0 {
-            start.b
-        } else {
-            settings.b_start
-        });
+        vary.push(Vary::new("b", settings.b_bounds));
     }
-    let space = Space::new(vars)?;
-    // The gear is fixed, so is the band: resolve it once, not in every evaluation.
-    let experiment = &experiment.resolved(gear)?;
-    let mut problem = DeviceProblem {
-        gear,
-        layout,
-        experiment,
-        t_settle_max: settings.t_settle_max,
-        second_peak_max: settings.second_peak_max,
+    let r = optimise_model(model.as_ref(), &vary, experiment, settings)?;
+    let device = |values: &[(String, f64)]| {
+        let at = |n: &str| values.iter().find(|(m, _)| m == n).map_or(0.0, |(_, v)| *v);
+        Device {
+            k: at("k"),
+            c: at("c"),
+            b: at("b"),
+        }
     };
-
-    let mut stages = Vec::new();
-    let ps = optimise::pattern_search(&mut problem, &space, &x0, &settings.pattern)?;
-    let mut best = stage(
-        "pattern search",
-        &problem,
-        &ps.x,
-        ps.evaluations,
-        format!("{:?}", ps.status),
-    );
-    stages.push(best.clone());
-
-    if let Some(nm) = &settings.nelder_mead {
-        let r = optimise::nelder_mead(&mut problem, &space, &best.x, nm)?;
-        let s = stage(
-            "nelder-mead",
-            &problem,
-            &r.x,
-            r.evaluations,
-            format!("{:?}", r.status),
-        );
-        if better(&s, &best) {
-            best = s.clone();
-        }
-        stages.push(s);
-    }
-    if let Some(rs) = &settings.refine {
-        let r = optimise::refine(&mut problem, &space, &best.x, rs)?;
-        let status = format!(
-            "{:?} (last QP: {:?}; KKT {})",
-            r.status,
-            r.qp_status,
-            r.kkt
-                .map(|k| format!(
-                    "stationarity {:.2e}, feasibility {:.2e}",
-                    k.stationarity, k.feasibility
-                ))
-                .unwrap_or_else(|| "not evaluated".into())
-        );
-        let s = stage("refine", &problem, &r.x, r.evaluations, status);
-        if better(&s, &best) {
-            best = s.clone();
-        }
-        stages.push(s);
-    }
-
-    let device = best.device;
-    let metrics = experiment.evaluate(&device.fitted_to(gear), layout)?;
     Ok(DeviceOptimum {
         layout,
-        device,
-        metrics,
-        feasible: best.max_violation <= 0.0,
-        evaluations: stages.iter().map(|s| s.evaluations).sum(),
-        stages,
+        device: device(&r.values),
+        metrics: r.metrics,
+        feasible: r.feasible,
+        stages: r
+            .stages
+            .into_iter()
+            .map(|s| Stage {
+                name: s.name,
+                x: s.values.iter().map(|(_, v)| *v).collect(),
+                device: device(&s.values),
+                psi_peak: s.psi_peak,
+                max_violation: s.max_violation,
+                evaluations: s.evaluations,
+                status: s.status,
+            })
+            .collect(),
+        evaluations: r.evaluations,
     })
 }
 
 /// Feasible beats infeasible; among feasible, lower ψ_peak; among infeasible, less violation.
-fn better(a: &Stage, b: &Stage) -> bool {
+fn better(a: &NamedStage, b: &NamedStage) -> bool {
     match (a.max_violation <= 0.0, b.max_violation <= 0.0) {
         (true, true) => a.psi_peak < b.psi_peak,
         (true, false) => true,
         (false, true) => false,
         (false, false) => a.max_violation < b.max_violation,
-    }
-}
-
-/// A stage's result, judged on the true constraints (one re-evaluation of its point).
-fn stage(
-    name: &'static str,
-    problem: &DeviceProblem<'_>,
-    x: &[f64],
-    evaluations: usize,
-    status: String,
-) -> Stage {
-    let mut c = vec![0.0; problem.num_constraints()];
-    let f = problem.true_evaluate(x, &mut c);
-    Stage {
-        name,
-        x: x.to_vec(),
-        device: problem.device(x),
-        psi_peak: f * paper::PSI_PEAK_NOMINAL,
-        max_violation: optimise::max_violation(&c),
-        evaluations: evaluations + 1,
-        status,
     }
 }
 
@@ -331,6 +221,17 @@ pub struct Vary {
     pub lo: f64,
     /// Upper bound.
     pub hi: f64,
+}
+
+impl Vary {
+    /// Parameter `name` over `(lo, hi)`.
+    pub fn new(name: &str, (lo, hi): (f64, f64)) -> Self {
+        Vary {
+            name: name.to_string(),
+            lo,
+            hi,
+        }
+    }
 }
 
 /// The default range of a device parameter by the element that uses it: the settings'
@@ -395,11 +296,10 @@ struct ModelProblem<'a> {
 
 impl ModelProblem<'_> {
     fn true_evaluate(&mut self, x: &[f64], c: &mut [f64]) -> f64 {
+        let values: Vec<(String, f64)> = self.names.iter().cloned().zip(x.iter().copied()).collect();
         let psi = self
-            .names
-            .iter()
-            .zip(x)
-            .try_for_each(|(n, v)| self.model.set(n, *v))
+            .model
+            .set_all(&values)
             .map_err(ExperimentError::from)
             .and_then(|()| self.experiment.psi_of(self.model.as_ref()));
         match psi {
@@ -451,15 +351,6 @@ impl Problem for ModelProblem<'_> {
     }
 }
 
-fn better_named(a: &NamedStage, b: &NamedStage) -> bool {
-    match (a.max_violation <= 0.0, b.max_violation <= 0.0) {
-        (true, true) => a.psi_peak < b.psi_peak,
-        (true, false) => true,
-        (false, true) => false,
-        (false, false) => a.max_violation < b.max_violation,
-    }
-}
-
 /// Optimises the parameters `vary` of any gear model, from their current values (clamped
 /// into their ranges), with the stages and constraints of [`optimise_device`].
 pub fn optimise_model(
@@ -469,7 +360,7 @@ pub fn optimise_model(
     settings: &DeviceOptSettings,
 ) -> Result<NamedOptimum, DeviceOptError> {
     if vary.is_empty() {
-        return Err(DeviceOptError::Setting("no parameter to vary".into()));
+        return Err(DeviceOptError::NothingToVary);
     }
     let mut vars = Vec::with_capacity(vary.len());
     let mut x0 = Vec::with_capacity(vary.len());
@@ -487,7 +378,7 @@ pub fn optimise_model(
         });
     }
     let space = Space::new(vars)?;
-    let experiment = &experiment.resolved(&crate::experiment::gear_values(model))?;
+    let experiment = &experiment.resolved(&crate::study::experiment::gear_values(model))?;
     let mut problem = ModelProblem {
         model: model.boxed_clone(),
         names: vary.iter().map(|v| v.name.clone()).collect(),
@@ -513,7 +404,7 @@ pub fn optimise_model(
             r.evaluations,
             format!("{:?}", r.status),
         );
-        if better_named(&s, &best) {
+        if better(&s, &best) {
             best = s.clone();
             best_x = r.x.clone();
         }
@@ -521,21 +412,27 @@ pub fn optimise_model(
     }
     if let Some(rs) = &settings.refine {
         let r = optimise::refine(&mut problem, &space, &best_x, rs)?;
-        let s = problem.stage(
-            "refine",
-            &r.x,
-            r.evaluations,
-            format!("{:?} (last QP: {:?})", r.status, r.qp_status),
+        let status = format!(
+            "{:?} (last QP: {:?}; KKT {})",
+            r.status,
+            r.qp_status,
+            r.kkt
+                .map(|k| format!(
+                    "stationarity {:.2e}, feasibility {:.2e}",
+                    k.stationarity, k.feasibility
+                ))
+                .unwrap_or_else(|| "not evaluated".into())
         );
-        if better_named(&s, &best) {
+        let s = problem.stage("refine", &r.x, r.evaluations, status);
+        if better(&s, &best) {
             best = s.clone();
         }
         stages.push(s);
     }
     let mut fitted = model.boxed_clone();
-    for (n, v) in &best.values {
-        fitted.set(n, *v).map_err(ExperimentError::from)?;
-    }
+    fitted
+        .set_all(&best.values)
+        .map_err(ExperimentError::from)?;
     let metrics = experiment.evaluate_of(fitted.as_ref())?;
     Ok(NamedOptimum {
         values: best.values.clone(),

@@ -11,17 +11,16 @@
 //! Every output is linear in the state, so each is a weight vector for the solver's metrics,
 //! which locate peaks and band crossings by root-finding on the exact solution.
 
-use crate::fokker::{self, Backend};
 use crate::gear::model::{FixedLinear, GearModel, ModelError, Output, output};
-use crate::gear::{GearParams, Layout};
-use crate::paper;
+use crate::gear::{self, GearParams, Layout};
+use crate::study::paper;
 use nalgebra::SVector;
+use solver::SolverError;
 use solver::integrate::IntegrationStatus;
 use solver::metrics::{
     self, Method, PAPER_BAND_FRACTION, PAPER_INITIAL_ALPHA, PAPER_WINDOW, ResponseMetrics,
     ResponseSpec,
 };
-use solver::{LinearModel, SolverError, StateNames};
 
 /// What the ±10 % settling band is taken around.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,8 +46,6 @@ pub struct Experiment {
     pub band_reference: BandReference,
     /// How responses are computed; default exact propagation.
     pub method: Method,
-    /// Which implementation of the model runs; default the generated code.
-    pub backend: Backend,
 }
 
 impl Default for Experiment {
@@ -59,7 +56,6 @@ impl Default for Experiment {
             band_fraction: PAPER_BAND_FRACTION,
             band_reference: BandReference::Paper,
             method: Method::default(),
-            backend: Backend::default(),
         }
     }
 }
@@ -67,9 +63,9 @@ impl Default for Experiment {
 /// Why an evaluation failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ExperimentError {
-    /// A parameter the model cannot use.
-    #[error("{0}")]
-    Params(String),
+    /// The model lacks a state the experiment needs (α for the initial deflection).
+    #[error("the model has no state called '{0}'")]
+    MissingState(&'static str),
     /// The solver rejected the problem.
     #[error("{0}")]
     Solver(#[from] SolverError),
@@ -152,58 +148,15 @@ impl Experiment {
         })
     }
 
-    /// The metrics of ψ alone: the optimisers' hot call (one response).
+    /// The metrics of ψ alone on the built-in gear's `layout` preset at `p`
+    /// ([`gear::preset`]; the optimisers' hot call is [`Experiment::psi_of`]).
     pub fn psi(&self, p: &GearParams, layout: Layout) -> Result<ResponseMetrics, ExperimentError> {
-        let band = self.band(p)?;
-        let model = fokker::build(p, layout, self.backend).map_err(ExperimentError::Params)?;
-        crate::with_gear_model!(&model, m => self.run(m, &[("psi", 1.0)], band))
+        self.psi_of(gear::preset(layout, p)?.as_ref())
     }
 
-    /// Every metric of the response (three runs: ψ, Λ and v₁).
+    /// Every metric of the response of the built-in gear's `layout` preset at `p`.
     pub fn evaluate(&self, p: &GearParams, layout: Layout) -> Result<Metrics, ExperimentError> {
-        let band = self.band(p)?;
-        let model = fokker::build(p, layout, self.backend).map_err(ExperimentError::Params)?;
-        let lambda_w = fokker::lambda_weights(p);
-        let (psi, lambda, v1) = crate::with_gear_model!(&model, m => (
-            self.run(m, &[("psi", 1.0)], band)?,
-            self.run(m, &lambda_w, band)?,
-            self.run(m, &[("alpha", p.sigma)], band)?,
-        ));
-        Ok(Metrics {
-            psi_peak: psi.peak,
-            t_psi_peak: psi.peak_time,
-            t_settle: psi.settling_time(),
-            band,
-            second_peak: psi.second_peak,
-            lambda_max: lambda.peak,
-            v1_max: v1.peak,
-            status: [psi.status, lambda.status, v1.status]
-                .into_iter()
-                .find(|s| !s.is_complete())
-                .unwrap_or(IntegrationStatus::Completed),
-        })
-    }
-
-    /// The metrics of the output Σ weight · state(name).
-    fn run<const N: usize, M: LinearModel<N> + StateNames>(
-        &self,
-        m: &M,
-        weights: &[(&str, f64)],
-        band: f64,
-    ) -> Result<ResponseMetrics, ExperimentError> {
-        let mut output = SVector::<f64, N>::zeros();
-        for (name, weight) in weights {
-            output[fokker::index(m, name).map_err(ExperimentError::Params)?] += weight;
-        }
-        let mut x0 = SVector::<f64, N>::zeros();
-        x0[fokker::index(m, "alpha").map_err(ExperimentError::Params)?] = self.alpha0;
-        let spec = ResponseSpec {
-            x0,
-            output,
-            window: self.window,
-            band,
-        };
-        Ok(metrics::evaluate_response(m, &spec, &self.method)?)
+        self.evaluate_of(gear::preset(layout, p)?.as_ref())
     }
 }
 
@@ -227,41 +180,15 @@ impl TimeHistory {
 }
 
 impl Experiment {
-    /// The response sampled at `samples` equally spaced times over the window (exact
-    /// propagation, whatever `self.method` says: plots and CSV want the true solution).
+    /// The response of the built-in gear's `layout` preset at `p`, sampled at `samples`
+    /// times over the window (see [`Experiment::time_history_of`]).
     pub fn time_history(
         &self,
         p: &GearParams,
         layout: Layout,
         samples: usize,
     ) -> Result<TimeHistory, ExperimentError> {
-        let model = fokker::build(p, layout, self.backend).map_err(ExperimentError::Params)?;
-        crate::with_gear_model!(&model, m => self.sample(m, samples))
-    }
-
-    fn sample<const N: usize, M: LinearModel<N> + StateNames>(
-        &self,
-        m: &M,
-        samples: usize,
-    ) -> Result<TimeHistory, ExperimentError> {
-        use solver::DenseOutput;
-        let mut x0 = SVector::<f64, N>::zeros();
-        x0[fokker::index(m, "alpha").map_err(ExperimentError::Params)?] = self.alpha0;
-        let traj = solver::propagate_exact(
-            &m.state_matrix(),
-            &x0,
-            self.window,
-            &solver::ExactSettings::default(),
-        )?;
-        let rows = traj.sample_uniform(samples);
-        Ok(TimeHistory {
-            names: m.state_names().iter().map(|s| s.to_string()).collect(),
-            t: rows.iter().map(|(t, _)| *t).collect(),
-            states: rows
-                .iter()
-                .map(|(_, x)| x.iter().copied().collect())
-                .collect(),
-        })
+        self.time_history_of(gear::preset(layout, p)?.as_ref(), samples)
     }
 }
 
@@ -281,29 +208,14 @@ impl Experiment {
         Ok(self.run_outputs(model, &[psi], band)?.remove(0))
     }
 
-    /// Every metric of the response of `model` (ψ, Λ and v₁).
+    /// Every metric of the response of `model` (ψ, Λ and v₁); a model without Λ or v₁ is
+    /// an error naming the output (see [`Experiment::evaluate_defined`] for such models).
     pub fn evaluate_of(&self, model: &dyn GearModel) -> Result<Metrics, ExperimentError> {
-        let band = self.band_of(model)?;
-        let outs = [
-            output(model, "psi")?,
-            output(model, "lambda")?,
-            output(model, "v1")?,
-        ];
-        let r = self.run_outputs(model, &outs, band)?;
-        Ok(Metrics {
-            psi_peak: r[0].peak,
-            t_psi_peak: r[0].peak_time,
-            t_settle: r[0].settling_time(),
-            band,
-            second_peak: r[0].second_peak,
-            lambda_max: r[1].peak,
-            v1_max: r[2].peak,
-            status: r
-                .iter()
-                .map(|m| m.status)
-                .find(|s| !s.is_complete())
-                .unwrap_or(IntegrationStatus::Completed),
-        })
+        match self.evaluate_defined(model)? {
+            (m, Some(_), Some(_)) => Ok(m),
+            (_, None, _) => Err(ModelError::NoOutput("lambda").into()),
+            (_, _, None) => Err(ModelError::NoOutput("v1").into()),
+        }
     }
 
     /// The metrics of every output `model` defines: ψ's always, Λ_max and v₁_max where the
@@ -376,9 +288,10 @@ impl Experiment {
             return Ok(model.initial_state());
         }
         let names = model.state_names();
-        let alpha = names.iter().position(|n| n == "alpha").ok_or_else(|| {
-            ExperimentError::Params("the model has no state called 'alpha'".into())
-        })?;
+        let alpha = names
+            .iter()
+            .position(|n| n == "alpha")
+            .ok_or(ExperimentError::MissingState("alpha"))?;
         let mut x0 = vec![0.0; names.len()];
         x0[alpha] = self.alpha0;
         Ok(x0)

@@ -1,5 +1,17 @@
-//! The `shimmy` command line: argument definitions (clap). `main.rs` dispatches them to
-//! [`crate::commands`].
+//! The `shimmy` command line: the argument definitions (clap) here, the subcommands in
+//! [`commands`] (the built-in layouts and `--device`), [`spec_commands`] (`--spec FILE`) and
+//! [`reproduce`], the work they share on any model in [`model_commands`], the options they share in [`options`], parameter files and `--set` in
+//! [`params_io`], and the text/JSON output helpers in [`output`]. `main.rs` parses and
+//! dispatches to [`commands::run`].
+
+pub mod commands;
+pub mod error;
+pub mod model_commands;
+pub mod options;
+pub mod output;
+pub mod params_io;
+pub mod reproduce;
+pub mod spec_commands;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
@@ -163,7 +175,7 @@ pub struct OptimiseArgs {
     #[arg(
         long = "t-settle-max",
         value_name = "S",
-        default_value_t = crate::paper::T_SETTLE_MAX,
+        default_value_t = crate::study::paper::T_SETTLE_MAX,
         allow_negative_numbers = true
     )]
     pub t_settle_max: f64,
@@ -227,4 +239,52 @@ pub struct CalibrateArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+/// clap's rendered usage error as the one line every `shimmy` error is: its error line and
+/// any tip ("a similar argument exists: ...") in parentheses, then its help hint; the usage
+/// block is dropped (`--help` shows it).
+pub fn one_line(rendered: &str) -> String {
+    let mut error = Vec::new();
+    let mut tips = Vec::new();
+    let mut hint = None;
+    let mut in_usage = false;
+    for line in rendered.lines().map(str::trim) {
+        if line.is_empty() {
+            in_usage = false;
+        } else if line.starts_with("Usage:") {
+            in_usage = true;
+        } else if in_usage {
+            // Continuation lines of a long usage.
+        } else if line.starts_with("For more information") {
+            hint = Some(line);
+        } else if line.starts_with("tip:") {
+            tips.push(line);
+        } else {
+            error.push(line);
+        }
+    }
+    let mut s = error.join(" ");
+    if !tips.is_empty() {
+        s.push_str(&format!(" ({})", tips.join("; ")));
+    }
+    if let Some(h) = hint {
+        s.push_str(&format!(". {h}"));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_clap_error_becomes_one_line_with_its_tip_and_hint() {
+        // clap 4's rendering of a misspelt option, as printed without colour.
+        let rendered = "error: unexpected argument '--layot' found\n\n  tip: a similar argument exists: '--layout'\n\nUsage: shimmy simulate --layout <LAYOUT>\n\nFor more information, try '--help'.\n";
+        assert_eq!(
+            one_line(rendered),
+            "error: unexpected argument '--layot' found (tip: a similar argument exists: '--layout'). For more information, try '--help'."
+        );
+    }
 }

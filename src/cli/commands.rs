@@ -1,0 +1,417 @@
+//! The subcommands of the `shimmy` CLI, as library functions (so tests can call them).
+//!
+//! Every failure is a [`CliError`]: one line for the user, exit code 2 from `main`.
+//!
+//! Parameters are checked before any work: the physical domains the spec declares
+//! ([`crate::gear::preset`], in [`super::options::gear_params`]), the layout's names (`b` only for S2), and the scale of the state
+//! matrix ([`solver::guard::check_matrix_scale`]: no entry beyond 1e±100, where nalgebra's
+//! balancing and exponentiation stop being reliable). A scale failure is attributed to
+//! parameters by resetting each one the user changed to its default, one at a time: those whose
+//! reset alone brings A back into range are named; if no single reset does, every changed
+//! parameter of extreme magnitude (beyond 1e±20), or else every changed one, is named.
+//!
+//! Results that are not what was asked for exit with code 2 too, after printing them marked:
+//! a DP5/RK4 run that stopped early (PARTIAL, unless `--allow-partial`) and an optimisation that
+//! found no feasible device (INFEASIBLE on the first line).
+
+pub use super::options::{CliError, experiment, gear_params, layout, layout_device};
+use super::options::{
+    apply_param_args, check_scale, check_step_budget, layout_base, layout_model, min_damping,
+    parse_vary, second_peak_bound, speed_range, t_settle_max,
+};
+pub use super::output::num;
+use super::model_commands::{diverging_wording, simulate_model};
+use super::output::{
+    OptimumView, StageRow, constraints_text, print_json, report_optimum, report_stability,
+    stage_rows, write_line,
+};
+
+use crate::study::calibration::{self, CalibrationSettings};
+use super::{
+    CalibrateArgs, Command, OptimiseArgs, ParamArgs, SimulateArgs, StabilityArgs,
+};
+use crate::study::device_opt::{self, DeviceOptSettings};
+use crate::gear::GearParams;
+use crate::gear::Layout;
+use crate::gear::model::GearModel;
+use crate::gear::runtime::RuntimeGear;
+use crate::study::paper::Case;
+use crate::study;
+use serde_json::json;
+use std::io::Write;
+
+/// Runs one subcommand, writing its output to `out`.
+pub fn run(command: Command, out: &mut dyn Write) -> Result<(), CliError> {
+    match command {
+        Command::Reproduce(a) => super::reproduce::run(&a, out),
+        Command::Simulate(a) => simulate(&a, out),
+        Command::Optimise(a) => optimise(&a, out),
+        Command::Stability(a) => stability(&a, out),
+        Command::Calibrate(a) => calibrate(&a, out),
+        Command::Search(a) => crate::search::command::run(&a, out),
+    }
+}
+
+
+
+
+
+
+/// `shimmy simulate`.
+pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    if let Some(path) = &a.spec {
+        return super::spec_commands::simulate(a, path, out);
+    }
+    if let Some(expr) = &a.device {
+        let m = device_model(expr, &a.params)?;
+        let base = RuntimeGear::new(expr)?;
+        let keys = json!({
+            "layout": "device",
+            "expression": m.expression(),
+            "device": device_json(&m),
+            "k": m.get("k"), "c": m.get("c"), "b": m.get("b"),
+        });
+        return simulate_model(a, &m, &base, keys, &device_line(&m), " rad", out);
+    }
+    let layout = layout(a.layout);
+    let p = gear_params(&a.params, layout)?;
+    let model = layout_model(&p, layout)?;
+    let b = if layout.has_inerter() { p.b } else { 0.0 };
+    let keys = json!({ "layout": layout.name(), "k": p.k, "c": p.c, "b": b });
+    let header = format!(
+        "layout {layout}: k = {:.4e}, c = {:.4e}{}",
+        p.k,
+        p.c,
+        if layout.has_inerter() {
+            format!(", b = {b:.4e}")
+        } else {
+            String::new()
+        }
+    );
+    simulate_model(
+        a,
+        model.as_ref(),
+        layout_base(layout).as_ref(),
+        keys,
+        &header,
+        " rad",
+        out,
+    )
+}
+
+
+
+
+/// `shimmy optimise`.
+pub fn optimise(a: &OptimiseArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    if let Some(path) = &a.spec {
+        return super::spec_commands::optimise(a, path, out);
+    }
+    if a.device.is_none() && !a.vary.is_empty() {
+        return Err(CliError::Usage(
+            "--vary needs --device or --spec (a layout's device parameters are fixed)".into(),
+        ));
+    }
+    let layout = match (&a.device, a.layout) {
+        (Some(expr), _) => return optimise_device_expr(a, expr, out),
+        (None, Some(l)) => layout(l),
+        (None, None) => return Err(CliError::Usage("give --layout or --device".into())),
+    };
+    if layout == Layout::Default {
+        return Err(CliError::Usage(
+            "layout 'default' has fixed device values; optimise 's1' or 's2'".into(),
+        ));
+    }
+    let gear = gear_params(&a.params, layout)?;
+    check_step_budget(
+        layout_model(&gear, layout)?.as_ref(),
+        layout_base(layout).as_ref(),
+    )?;
+    let exp = experiment(&a.params)?;
+    let t_max = t_settle_max(a.t_settle_max)?;
+    let paper = || -> Result<f64, CliError> {
+        let case = if layout == Layout::S1 {
+            Case::S1Dagger
+        } else {
+            Case::S2Dagger
+        };
+        let p = study::paper_device(case).fitted_to(&gear);
+        Ok(exp.psi(&p, layout)?.second_peak)
+    };
+    let bound = second_peak_bound(a.second_peak.as_deref(), Some(&paper))?;
+    let settings = DeviceOptSettings {
+        t_settle_max: t_max,
+        second_peak_max: bound,
+        ..Default::default()
+    };
+    let start = study::paper_device(Case::Default);
+    let r = device_opt::optimise_device(&gear, layout, start, &exp, &settings)
+        .map_err(CliError::from)?;
+    let values = |d: &device_opt::Device| {
+        let mut v = vec![("k".to_string(), d.k), ("c".to_string(), d.c)];
+        if layout.has_inerter() {
+            v.push(("b".to_string(), d.b));
+        }
+        v
+    };
+    report_optimum(
+        out,
+        a.json,
+        json!({ "layout": layout.name() }),
+        &OptimumView {
+            label: layout.name().to_string(),
+            unit: " rad",
+            flat_device: true,
+            values: values(&r.device),
+            metrics: &r.metrics,
+            feasible: r.feasible,
+            evaluations: r.evaluations,
+            stages: r
+                .stages
+                .iter()
+                .map(|s| StageRow {
+                    name: s.name,
+                    values: values(&s.device),
+                    psi_peak: s.psi_peak,
+                    max_violation: s.max_violation,
+                    evaluations: s.evaluations,
+                    status: s.status.clone(),
+                })
+                .collect(),
+            constraints: constraints_text(a.t_settle_max, bound),
+            bound,
+            t_settle_max: a.t_settle_max,
+        },
+    )
+}
+
+/// `shimmy stability`.
+pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    if let Some(path) = &a.spec {
+        return super::spec_commands::stability(a, path, out);
+    }
+    if let Some(expr) = &a.device {
+        return stability_device(a, expr, out);
+    }
+    let layout = layout(a.layout);
+    let gear = gear_params(&a.params, layout)?;
+    let range = speed_range(&a.speed_range)?;
+    for (end, v) in [("lower", range.0), ("upper", range.1)] {
+        let at = layout_model(&GearParams { V: v, ..gear }, layout)?;
+        check_scale(
+            at.as_ref(),
+            layout_base(layout).as_ref(),
+            &format!("--speed-range {end} end {v:e} m/s: "),
+        )?;
+    }
+    let margin = min_damping(a.min_damping)?;
+    let model = layout_model(&gear, layout)?;
+    let scan = study::stability_scan_of_margin(model.as_ref(), range, margin).map_err(|e| {
+        diverging_wording(e.to_string(), model.as_ref(), layout_base(layout).as_ref())
+    })?;
+    report_stability(
+        out,
+        a.json,
+        json!({ "layout": layout.name() }),
+        layout.name(),
+        gear.V,
+        range,
+        &scan,
+    )
+}
+
+
+
+/// `shimmy calibrate`.
+pub fn calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    let start = gear_params(&a.params, Layout::Default)?;
+    let exp = experiment(&a.params)?;
+    let mut settings = CalibrationSettings::default();
+    if let Some(n) = a.global {
+        settings.least_squares = calibration::global_settings(n).map_err(CliError::from)?;
+    }
+    let c = calibration::calibrate(&start, &exp, &settings).map_err(CliError::from)?;
+    let fits_json = |fits: &[calibration::Fit]| {
+        fits.iter()
+            .map(|f| json!({"target": f.label, "paper": f.paper, "ours": f.ours, "misfit_half_units": f.misfit}))
+            .collect::<Vec<_>>()
+    };
+    let unknowns: serde_json::Map<String, serde_json::Value> = settings
+        .unknowns
+        .iter()
+        .map(|u| (u.name.to_string(), json!(c.params.get(u.name))))
+        .collect();
+    let report = json!({
+        "params": unknowns,
+        "provenance": "shimmy calibrate: bounded Levenberg-Marquardt (Clarabel QP steps) on the paper's reported numbers, misfits in half-units of each number's last printed digit",
+        "status": c.status,
+        "evaluations": c.evaluations,
+        "total_squared_misfit_start": calibration::total_squared_misfit(&c.start_fits),
+        "total_squared_misfit": calibration::total_squared_misfit(&c.fits),
+        "fits": fits_json(&c.fits),
+        "singular_values": c.singular_values,
+    });
+    if let Some(path) = &a.write {
+        let text = serde_json::to_string_pretty(&report).map_err(CliError::from)?;
+        std::fs::write(path, text + "\n")
+            .map_err(|source| CliError::Write {
+                path: path.display().to_string(),
+                source,
+            })?;
+    }
+    if a.json {
+        return print_json(out, &report);
+    }
+    write_line(
+        out,
+        &format!("{} ({} evaluations)", c.status, c.evaluations),
+    )?;
+    write_line(
+        out,
+        &format!(
+            "{:22} {:>10} {:>10} {:>8} {:>10} {:>8}",
+            "target", "paper", "start", "misfit", "fitted", "misfit"
+        ),
+    )?;
+    for (s, f) in c.start_fits.iter().zip(&c.fits) {
+        write_line(
+            out,
+            &format!(
+                "{:22} {:>10.5} {:>10.5} {:>+8.2} {:>10.5} {:>+8.2}",
+                f.label,
+                f.paper,
+                s.ours.unwrap_or(f64::NAN),
+                s.misfit.unwrap_or(f64::NAN),
+                f.ours.unwrap_or(f64::NAN),
+                f.misfit.unwrap_or(f64::NAN)
+            ),
+        )?;
+    }
+    write_line(
+        out,
+        &format!(
+            "total squared misfit: start {:.4}, fitted {:.4}",
+            calibration::total_squared_misfit(&c.start_fits),
+            calibration::total_squared_misfit(&c.fits)
+        ),
+    )?;
+    for u in &settings.unknowns {
+        write_line(
+            out,
+            &format!(
+                "  {:10} {:.6e}",
+                u.name,
+                c.params.get(u.name).unwrap_or(f64::NAN)
+            ),
+        )?;
+    }
+    Ok(())
+}
+
+/// The built-in gear with device `expr`, its parameters from the spec's defaults,
+/// `--params FILE` and `--set`s, in that order. Every name must be a parameter of this model.
+pub fn device_model(expr: &str, args: &ParamArgs) -> Result<RuntimeGear, CliError> {
+    let mut m = RuntimeGear::new(expr)?;
+    apply_param_args(&mut m, args)?;
+    Ok(m)
+}
+
+/// The device's values by name, as a JSON object.
+fn device_json(m: &RuntimeGear) -> serde_json::Value {
+    let map: serde_json::Map<String, serde_json::Value> = m
+        .device_params()
+        .iter()
+        .map(|n| (n.clone(), json!(m.get(n))))
+        .collect();
+    serde_json::Value::Object(map)
+}
+
+fn device_line(m: &RuntimeGear) -> String {
+    let values: Vec<String> = m
+        .device_params()
+        .iter()
+        .map(|n| format!("{n} = {:.4e}", m.get(n).unwrap_or(f64::NAN)))
+        .collect();
+    format!("device '{}': {}", m.expression(), values.join(", "))
+}
+
+
+
+/// `shimmy optimise --device EXPR`.
+fn optimise_device_expr(a: &OptimiseArgs, expr: &str, out: &mut dyn Write) -> Result<(), CliError> {
+    let m = device_model(expr, &a.params)?;
+    check_step_budget(&m, &RuntimeGear::new(expr).map_err(CliError::from)?)?;
+    let exp = experiment(&a.params)?;
+    let t_max = t_settle_max(a.t_settle_max)?;
+    let bound = second_peak_bound(a.second_peak.as_deref(), None)?;
+    let settings = DeviceOptSettings {
+        t_settle_max: t_max,
+        second_peak_max: bound,
+        ..Default::default()
+    };
+    let vary = if a.vary.is_empty() {
+        let parsed = crate::gear::device::parse(expr).map_err(CliError::from)?;
+        m.device_params()
+            .iter()
+            .map(|n| {
+                let element = crate::gear::runtime::element_using(&parsed.device, n)
+                    .unwrap_or_else(|| parsed.device.clone());
+                device_opt::default_vary(n, &element, &settings)
+            })
+            .collect()
+    } else {
+        a.vary
+            .iter()
+            .map(|v| parse_vary(v, &m))
+            .collect::<Result<Vec<_>, _>>()?
+    };
+    let r = device_opt::optimise_model(&m, &vary, &exp, &settings)?;
+    // Every device parameter: the varied ones at the optimum, the others as set.
+    let values: Vec<(String, f64)> = m
+        .device_params()
+        .iter()
+        .map(|n| {
+            let v = r
+                .values
+                .iter()
+                .find(|(name, _)| name == n)
+                .map_or(m.get(n).unwrap_or(f64::NAN), |(_, v)| *v);
+            (n.clone(), v)
+        })
+        .collect();
+    report_optimum(
+        out,
+        a.json,
+        json!({ "layout": "device", "expression": expr }),
+        &OptimumView {
+            label: format!("device '{expr}'"),
+            unit: " rad",
+            flat_device: true,
+            values,
+            metrics: &r.metrics,
+            feasible: r.feasible,
+            evaluations: r.evaluations,
+            stages: stage_rows(&r.stages),
+            constraints: constraints_text(a.t_settle_max, bound),
+            bound,
+            t_settle_max: a.t_settle_max,
+        },
+    )
+}
+
+/// `shimmy stability --device EXPR`.
+fn stability_device(a: &StabilityArgs, expr: &str, out: &mut dyn Write) -> Result<(), CliError> {
+    let m = device_model(expr, &a.params)?;
+    let range = speed_range(&a.speed_range)?;
+    let margin = min_damping(a.min_damping)?;
+    let scan = study::stability_scan_of_margin(&m, range, margin).map_err(CliError::from)?;
+    report_stability(
+        out,
+        a.json,
+        json!({ "layout": "device", "expression": expr, "device": device_json(&m) }),
+        &format!("device '{expr}'"),
+        m.get("V").unwrap_or(f64::NAN),
+        range,
+        &scan,
+    )
+}
