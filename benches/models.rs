@@ -15,10 +15,10 @@
 mod hand;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use hand::{FokkerS1, FokkerS2};
 use nalgebra::SVector;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use hand::{FokkerS1, FokkerS2};
 use shimmy::device_opt::{self, DeviceOptSettings, Vary};
 use shimmy::experiment::Experiment;
 use shimmy::gear::model::{CompiledSpec, GearModel, ModelError};
@@ -173,19 +173,37 @@ fn state_matrix(c: &mut Criterion) {
         generated_params::<Fokker100S2>(&p2),
     );
     g.bench_function(BenchmarkId::new("generated", "default"), |b| {
-        b.iter(|| black_box(Fokker100Default::new(black_box(q0.clone())).unwrap().state_matrix()))
+        b.iter(|| {
+            black_box(
+                Fokker100Default::new(black_box(q0.clone()))
+                    .unwrap()
+                    .state_matrix(),
+            )
+        })
     });
     g.bench_function(BenchmarkId::new("hand", "default"), |b| {
         b.iter(|| black_box(FokkerS1::new(black_box(&p1)).unwrap().state_matrix()))
     });
     g.bench_function(BenchmarkId::new("generated", "s1"), |b| {
-        b.iter(|| black_box(Fokker100S1::new(black_box(q1.clone())).unwrap().state_matrix()))
+        b.iter(|| {
+            black_box(
+                Fokker100S1::new(black_box(q1.clone()))
+                    .unwrap()
+                    .state_matrix(),
+            )
+        })
     });
     g.bench_function(BenchmarkId::new("hand", "s1"), |b| {
         b.iter(|| black_box(FokkerS1::new(black_box(&p1)).unwrap().state_matrix()))
     });
     g.bench_function(BenchmarkId::new("generated", "s2"), |b| {
-        b.iter(|| black_box(Fokker100S2::new(black_box(q2.clone())).unwrap().state_matrix()))
+        b.iter(|| {
+            black_box(
+                Fokker100S2::new(black_box(q2.clone()))
+                    .unwrap()
+                    .state_matrix(),
+            )
+        })
     });
     g.bench_function(BenchmarkId::new("hand", "s2"), |b| {
         b.iter(|| black_box(FokkerS2::new(black_box(&p2)).unwrap().state_matrix()))
@@ -270,8 +288,7 @@ fn optimisation(c: &mut Criterion) {
             g.bench_function(BenchmarkId::new(*bname, name), |b| {
                 b.iter(|| {
                     black_box(
-                        device_opt::optimise_model(model.as_ref(), &vary, &exp, &settings)
-                            .unwrap(),
+                        device_opt::optimise_model(model.as_ref(), &vary, &exp, &settings).unwrap(),
                     )
                 })
             });

@@ -6,9 +6,9 @@
 //!
 //! Run: `cargo run --release --example new_device`.
 
+use shimmy::gear::model::{Compiled, GearModel};
 use shimmy::study::device_opt::{DeviceOptSettings, Vary, optimise_model};
 use shimmy::study::experiment::Experiment;
-use shimmy::gear::model::{Compiled, GearModel};
 
 shimmy::fokker100! {
     /// The Fokker 100 gear with spring + (damper ∥ inerter).

@@ -182,7 +182,10 @@ fn clap_usage_errors_are_one_line_with_the_suggestion_and_the_help_hint() {
             vec!["simulate", "--layout", "s3"],
             vec!["'s3'", "s1", "try '--help'"],
         ),
-        (vec!["simulat"], vec!["'simulat'", "'simulate'", "try '--help'"]),
+        (
+            vec!["simulat"],
+            vec!["'simulat'", "'simulate'", "try '--help'"],
+        ),
     ] {
         let o = shimmy(&args);
         let err = stderr(&o);

@@ -193,11 +193,9 @@ fn extreme_magnitudes_give_an_answer_or_a_named_error() {
     assert_answer_or_error(&[("c", 1e300), ("V", 1e-300), ("k_psi", 1e-300)]);
 }
 
-/// These put an eigenvalue near 1e305 into A (ε̇ = −(k + k_ψ) ε / c). The solver's exact
-/// response does not return on them today, on the compiled layouts too
-/// (`shimmy simulate --layout s1 --set c=1e-300` hangs): a solver issue, left visible here.
+/// These put an entry near 1e305 into A (ε̇ = −(k + k_ψ) ε / c): the exact propagator refuses
+/// a state matrix out of scale (entries beyond 1e±100), so the answer is an error, at once.
 #[test]
-#[ignore = "solver hangs on eigenvalues ~1e305 (also on --layout s1); see the doc comment"]
 fn extreme_stiffness_gives_an_answer_or_a_named_error() {
     assert_answer_or_error(&[("c", 1e-300), ("k", 1e300), ("k", -1e300)]);
 }
@@ -300,6 +298,11 @@ fn cli_errors_are_one_line_naming_the_item() {
         (
             vec!["optimise", "--device", S1, "--vary", "c=5:1"],
             "--vary 'c=5:1'",
+        ),
+        // The scale check works on the run-time model too and names the parameter (issue 13).
+        (
+            vec!["simulate", "--device", S1, "--set", "k=6.45e305"],
+            "parameter 'k' = 6.450e305 out of the range",
         ),
     ] {
         let o = shimmy(&args);

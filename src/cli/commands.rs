@@ -14,29 +14,27 @@
 //! a DP5/RK4 run that stopped early (PARTIAL, unless `--allow-partial`) and an optimisation that
 //! found no feasible device (INFEASIBLE on the first line).
 
+use super::model_commands::{diverging_wording, simulate_model};
 pub use super::options::{CliError, experiment, gear_params, layout, layout_device};
 use super::options::{
-    apply_param_args, check_scale, check_step_budget, layout_base, layout_model, min_damping,
-    parse_vary, second_peak_bound, speed_range, t_settle_max,
+    apply_param_args, check_step_budget, checked_layout_model, layout_base, layout_model,
+    min_damping, parse_vary, second_peak_bound, speed_range, t_settle_max,
 };
 pub use super::output::num;
-use super::model_commands::{diverging_wording, simulate_model};
 use super::output::{
     OptimumView, StageRow, constraints_text, print_json, report_optimum, report_stability,
     stage_rows, write_line,
 };
 
-use crate::study::calibration::{self, CalibrationSettings};
-use super::{
-    CalibrateArgs, Command, OptimiseArgs, ParamArgs, SimulateArgs, StabilityArgs,
-};
-use crate::study::device_opt::{self, DeviceOptSettings};
+use super::{CalibrateArgs, Command, OptimiseArgs, ParamArgs, SimulateArgs, StabilityArgs};
 use crate::gear::GearParams;
 use crate::gear::Layout;
 use crate::gear::model::GearModel;
 use crate::gear::runtime::RuntimeGear;
-use crate::study::paper::Case;
 use crate::study;
+use crate::study::calibration::{self, CalibrationSettings};
+use crate::study::device_opt::{self, DeviceOptSettings};
+use crate::study::paper::Case;
 use serde_json::json;
 use std::io::Write;
 
@@ -51,11 +49,6 @@ pub fn run(command: Command, out: &mut dyn Write) -> Result<(), CliError> {
         Command::Search(a) => crate::search::command::run(&a, out),
     }
 }
-
-
-
-
-
 
 /// `shimmy simulate`.
 pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
@@ -98,9 +91,6 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
         out,
     )
 }
-
-
-
 
 /// `shimmy optimise`.
 pub fn optimise(a: &OptimiseArgs, out: &mut dyn Write) -> Result<(), CliError> {
@@ -197,10 +187,9 @@ pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<(), CliError>
     let gear = gear_params(&a.params, layout)?;
     let range = speed_range(&a.speed_range)?;
     for (end, v) in [("lower", range.0), ("upper", range.1)] {
-        let at = layout_model(&GearParams { V: v, ..gear }, layout)?;
-        check_scale(
-            at.as_ref(),
-            layout_base(layout).as_ref(),
+        checked_layout_model(
+            &GearParams { V: v, ..gear },
+            layout,
             &format!("--speed-range {end} end {v:e} m/s: "),
         )?;
     }
@@ -219,8 +208,6 @@ pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<(), CliError>
         &scan,
     )
 }
-
-
 
 /// `shimmy calibrate`.
 pub fn calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError> {
@@ -253,11 +240,10 @@ pub fn calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError>
     });
     if let Some(path) = &a.write {
         let text = serde_json::to_string_pretty(&report).map_err(CliError::from)?;
-        std::fs::write(path, text + "\n")
-            .map_err(|source| CliError::Write {
-                path: path.display().to_string(),
-                source,
-            })?;
+        std::fs::write(path, text + "\n").map_err(|source| CliError::Write {
+            path: path.display().to_string(),
+            source,
+        })?;
     }
     if a.json {
         return print_json(out, &report);
@@ -334,8 +320,6 @@ fn device_line(m: &RuntimeGear) -> String {
         .collect();
     format!("device '{}': {}", m.expression(), values.join(", "))
 }
-
-
 
 /// `shimmy optimise --device EXPR`.
 fn optimise_device_expr(a: &OptimiseArgs, expr: &str, out: &mut dyn Write) -> Result<(), CliError> {

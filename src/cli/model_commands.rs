@@ -87,10 +87,7 @@ pub fn simulate_model(
                 num(m.band, 5)
             ),
         )?;
-        write_line(
-            out,
-            &format!("second peak {}{unit}", num(m.second_peak, 6)),
-        )?;
+        write_line(out, &format!("second peak {}{unit}", num(m.second_peak, 6)))?;
         if let Some(l) = lambda_max {
             write_line(out, &format!("lambda_max  {} %", num(100.0 * l, 3)))?;
         }
@@ -121,13 +118,12 @@ pub fn simulate_model(
 
 /// The eigenvalues of `model`'s state matrix, as (re, im) pairs.
 pub fn eigenvalues_of(model: &dyn GearModel) -> Result<Vec<[f64; 2]>, CliError> {
-    let eig: Result<Vec<[f64; 2]>, CliError> =
-        crate::with_state_count!(model.state_count(), N => {
-            let lin = FixedLinear::<N>::of(model)?;
-            Ok(solver::stability::eigenvalues(&lin.a)
-                .map(|v| v.iter().map(|z| [z.re, z.im]).collect())
-                .unwrap_or_default())
-        });
+    let eig: Result<Vec<[f64; 2]>, CliError> = crate::with_state_count!(model.state_count(), N => {
+        let lin = FixedLinear::<N>::of(model)?;
+        Ok(solver::stability::eigenvalues(&lin.a)
+            .map(|v| v.iter().map(|z| [z.re, z.im]).collect())
+            .unwrap_or_default())
+    });
     let eig = eig?;
     if eig.is_empty() {
         return Err(CliError::Usage(format!(

@@ -5,13 +5,13 @@
 pub use super::error::CliError;
 use super::params_io;
 use super::{LayoutArg, MethodArg, ParamArgs};
-use crate::study::device_opt::Device;
-use crate::study::experiment::{BandReference, Experiment};
 use crate::gear::model::{GearModel, ModelError};
 use crate::gear::{self, GearParams, Layout};
-use crate::study::paper::Case;
 use crate::study;
+use crate::study::device_opt::Device;
 use crate::study::device_opt::Vary;
+use crate::study::experiment::{BandReference, Experiment};
+use crate::study::paper::Case;
 use model_spec::runtime::ParamError;
 use nalgebra::{DMatrix, SMatrix};
 use solver::integrate::{Dp5Settings, Rk4Settings};
@@ -57,8 +57,7 @@ pub fn gear_params(args: &ParamArgs, layout: Layout) -> Result<GearParams, CliEr
             return Err(CliError::Usage(format!("unknown parameter '{name}'")));
         }
     }
-    let model = layout_model(&p, layout)?;
-    check_scale(model.as_ref(), layout_base(layout).as_ref(), "")?;
+    checked_layout_model(&p, layout, "")?;
     Ok(p)
 }
 
@@ -105,8 +104,7 @@ fn scale_error(model: &dyn GearModel) -> Option<String> {
         Ok(a) => a,
         Err(e) => return Some(e),
     };
-    let verdict: Result<Option<String>, ModelError> =
-        crate::with_state_count!(a.nrows(), N => Ok(solver::guard::check_matrix_scale(
+    let verdict: Result<Option<String>, ModelError> = crate::with_state_count!(a.nrows(), N => Ok(solver::guard::check_matrix_scale(
             &SMatrix::<f64, N, N>::from_iterator(a.iter().copied()),
         )
         .err()
@@ -189,12 +187,23 @@ fn blame_by(
             (d != v).then_some((n, v, d))
         })
         .collect();
+    blame_changed(&changed, why, context, |n, d| {
+        let mut q = model.boxed_clone();
+        q.set(n, d).is_err() || fails(q.as_ref())
+    })
+}
+
+/// The error `why` for `changed` (name, value, default) values, naming those whose reset
+/// alone to the default makes `still_fails` false (see [`blame_by`]).
+fn blame_changed(
+    changed: &[(String, f64, f64)],
+    why: &str,
+    context: &str,
+    still_fails: impl Fn(&str, f64) -> bool,
+) -> CliError {
     let mut named: Vec<(&str, f64)> = changed
         .iter()
-        .filter(|(n, _, d)| {
-            let mut q = model.boxed_clone();
-            q.set(n, *d).is_ok() && !fails(q.as_ref())
-        })
+        .filter(|(n, _, d)| !still_fails(n, *d))
         .map(|(n, v, _)| (n.as_str(), *v))
         .collect();
     if named.is_empty() {
@@ -221,6 +230,46 @@ fn blame_by(
         context: context.to_string(),
         who,
         why: why.to_string(),
+    }
+}
+
+/// The `layout` preset at `p`, refused by name when a value is outside its domain, or when
+/// the state matrix cannot be formed or is out of the computable range (the parameters
+/// responsible named against the layout's defaults); `context` prefixes the message.
+pub fn checked_layout_model(
+    p: &GearParams,
+    layout: Layout,
+    context: &str,
+) -> Result<Box<dyn GearModel>, CliError> {
+    // Why the preset at `q` cannot be computed (None: it can).
+    let failure = |q: &GearParams| match gear::preset(layout, q) {
+        Ok(m) => scale_error(m.as_ref()),
+        Err(e) => Some(e.to_string()),
+    };
+    match gear::preset(layout, p) {
+        Err(
+            e @ ModelError::Param(ParamError::NotPositive { .. } | ParamError::Negative { .. }),
+        ) => Err(domain_error(e)),
+        result => {
+            let Some(why) = failure(p) else {
+                return result.map_err(CliError::from);
+            };
+            let base = layout_device(layout).fitted_to(&GearParams::default());
+            let changed: Vec<(String, f64, f64)> = p
+                .values()
+                .into_iter()
+                .filter_map(|(n, v)| {
+                    base.get(n)
+                        .filter(|d| *d != v)
+                        .map(|d| (n.to_string(), v, d))
+                })
+                .collect();
+            Err(blame_changed(&changed, &why, context, |n, d| {
+                let mut q = *p;
+                q.set(n, d);
+                failure(&q).is_some()
+            }))
+        }
     }
 }
 
@@ -325,8 +374,8 @@ pub fn apply_param_args(model: &mut dyn GearModel, args: &ParamArgs) -> Result<(
     params_io::apply_overrides(&mut values, &sets);
     let defaults = model.boxed_clone();
     model.set_all(&values)?;
-    // A --set can make a block singular: say so now, not as a NaN later.
-    model.state_matrix()?;
+    // A --set can make a block singular or A non-finite: say so now, naming the parameter,
+    // not as a NaN later.
     check_scale(model, defaults.as_ref(), "")
 }
 

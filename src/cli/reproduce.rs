@@ -3,13 +3,13 @@
 //! plus the geometry sweeps and a stability plot.
 
 use super::ReproduceArgs;
-use crate::study::experiment::TimeHistory;
-use crate::gear::{GearParams, Layout};
 use super::options::{self, CliError};
-use crate::study::paper::{self, Case};
+use crate::gear::{GearParams, Layout};
 use crate::report::svg::{ColourMap, HeatMap, LegendPosition, Plot, Scale, Series};
 use crate::report::table::{CaseRow, CaseTable, Comparison, ComparisonTable, Device, Pair};
 use crate::report::{self};
+use crate::study::experiment::TimeHistory;
+use crate::study::paper::{self, Case};
 use crate::study::{self, CaseResult, StudyResults};
 use serde_json::json;
 use std::io::Write;
@@ -309,14 +309,11 @@ fn write_json(r: &StudyResults, gear: &GearParams, path: &Path) -> Result<(), Cl
     );
     let text =
         serde_json::to_string_pretty(&serde_json::Value::Object(root)).map_err(CliError::from)?;
-    std::fs::write(path, text + "\n")
-        .map_err(|source| CliError::Write {
-            path: path.display().to_string(),
-            source,
-        })
+    std::fs::write(path, text + "\n").map_err(|source| CliError::Write {
+        path: path.display().to_string(),
+        source,
+    })
 }
-
-
 
 fn write_csv_with_v1(h: &TimeHistory, gear: &GearParams, path: &Path) -> Result<(), CliError> {
     let mut rh = super::output::to_report(h)?;

@@ -2,16 +2,16 @@
 //! from a spec file ([`crate::gear::spec_file::SpecFileGear`]). The JSON keys are those of the
 //! built-in layouts; `lambda_max` and `v1_max` appear only where the model defines Λ and v₁.
 
+use super::options::{CliError, experiment};
 use super::options::{min_damping, parse_vary, speed_range};
 use super::output::{
     OptimumView, constraints_text, merge_keys, report_optimum, report_stability, stage_rows,
 };
 use super::{OptimiseArgs, ParamArgs, SimulateArgs, StabilityArgs};
-use crate::study::device_opt::{self, DeviceOptSettings};
 use crate::gear::model::GearModel;
 use crate::gear::spec_file::SpecFileGear;
-use super::options::{CliError, experiment};
 use crate::study;
+use crate::study::device_opt::{self, DeviceOptSettings};
 use serde_json::json;
 use std::io::Write;
 use std::path::Path;
@@ -26,8 +26,7 @@ pub fn spec_model(
     let mut m = match output {
         Some(o) => SpecFileGear::load(path, o),
         None => SpecFileGear::load_unmeasured(path),
-    }
-    ?;
+    }?;
     super::options::apply_param_args(&mut m, args)?;
     Ok(m)
 }
@@ -35,10 +34,6 @@ pub fn spec_model(
 fn model_json(m: &SpecFileGear) -> serde_json::Value {
     json!({ "spec": m.file(), "model": m.name(), "output": m.output_coordinate() })
 }
-
-
-
-
 
 /// `shimmy simulate --spec FILE`.
 pub fn simulate(a: &SimulateArgs, path: &Path, out: &mut dyn Write) -> Result<(), CliError> {

@@ -14,8 +14,8 @@
 //! the equations unchanged. The steps are Levenberg–Marquardt steps solved as Clarabel QPs
 //! (`solver::optimise::least_squares`).
 
-use crate::study::experiment::Experiment;
 use crate::gear::{GearParams, Layout};
+use crate::study::experiment::Experiment;
 use crate::study::paper::{self, Case, Reported};
 use solver::optimise::{
     self, LeastSquaresSettings, OptimError, PatternSearchSettings, PollMode, Residuals, Space,

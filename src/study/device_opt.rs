@@ -16,8 +16,8 @@
 //! what they accept is strictly feasible. Each stage's result is then judged on the true
 //! constraints, re-evaluated.
 
-use crate::study::experiment::{Experiment, ExperimentError, Metrics};
 use crate::gear::{GearParams, Layout};
+use crate::study::experiment::{Experiment, ExperimentError, Metrics};
 use crate::study::paper;
 use solver::optimise::{
     self, NelderMeadSettings, OptimError, PatternSearchSettings, Problem, RefineSettings, Space,
@@ -163,7 +163,8 @@ pub fn optimise_device(
     if layout.has_inerter() && start.b <= 0.0 {
         start.b = settings.b_start;
     }
-    let model = crate::gear::preset(layout, &start.fitted_to(gear)).map_err(ExperimentError::from)?;
+    let model =
+        crate::gear::preset(layout, &start.fitted_to(gear)).map_err(ExperimentError::from)?;
     let mut vary = vec![
         Vary::new("k", settings.k_bounds),
         Vary::new("c", settings.c_bounds),
@@ -296,7 +297,8 @@ struct ModelProblem<'a> {
 
 impl ModelProblem<'_> {
     fn true_evaluate(&mut self, x: &[f64], c: &mut [f64]) -> f64 {
-        let values: Vec<(String, f64)> = self.names.iter().cloned().zip(x.iter().copied()).collect();
+        let values: Vec<(String, f64)> =
+            self.names.iter().cloned().zip(x.iter().copied()).collect();
         let psi = self
             .model
             .set_all(&values)

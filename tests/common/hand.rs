@@ -25,8 +25,8 @@
 
 #![allow(dead_code)] // each including test or bench uses part of it
 
-use shimmy::gear::params::{GearParams, Layout, STATE_NAMES_S1, STATE_NAMES_S2};
 use nalgebra::{DMatrix, Matrix3, SMatrix, SVector, Vector3};
+use shimmy::gear::params::{GearParams, Layout, STATE_NAMES_S1, STATE_NAMES_S2};
 use solver::{LinearModel, OdeModel, StateNames};
 
 /// The mechanical matrices of equations 6–8 (see the module docs).
@@ -321,7 +321,6 @@ pub enum GearParamError {
     #[error("the psi-eta-phi mass matrix is singular for these parameters")]
     SingularMass,
 }
-
 
 /// Checks what the layout's equations need: every value finite; inertias, masses, σ, V, r
 /// and F_z0 positive; c positive when ε is first-order (it divides ε̇), b positive for S2.
