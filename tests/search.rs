@@ -36,7 +36,11 @@ fn run(args: &[&str]) -> Result<String, String> {
 
 fn networks(dir: &Path) -> serde_json::Value {
     let text = fs::read_to_string(dir.join("search.json")).unwrap();
-    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    // The timing differs between runs; everything else must not.
+    for n in v["networks"].as_array_mut().unwrap() {
+        n.as_object_mut().unwrap().remove("timing");
+    }
     serde_json::json!({"networks": v["networks"], "ranking": v["ranking"]})
 }
 
@@ -70,6 +74,14 @@ fn bad_input_is_refused_before_any_work() {
         (
             vec!["--max-elements", "1", "--jobs", "0", "--out", o],
             "--jobs",
+        ),
+        (
+            vec!["--max-elements", "1", "--max-mode-rate", "inf", "--out", o],
+            "--max-mode-rate",
+        ),
+        (
+            vec!["--max-elements", "1", "--max-mode-rate=-1e300", "--out", o],
+            "--max-mode-rate",
         ),
     ] {
         let e = run(&args).expect_err(&format!("{args:?} must fail"));
@@ -206,6 +218,8 @@ fn result(key: &str, psi: f64, second: f64, t: f64, status: NetworkStatus) -> Ne
         dp5: None,
         message: String::new(),
         seed: 0,
+        refused: 0,
+        timing: Default::default(),
     }
 }
 
@@ -227,4 +241,56 @@ fn ranking_breaks_near_ties_by_second_peak() {
         .collect();
     // E ties B on second peak and settles sooner.
     assert_eq!(keys, ["E", "B", "A", "C", "D"]);
+}
+
+/// The fastest-mode cap must not touch the paper's devices: S1, S2, S1†, S2† and the default
+/// damper on the gear, as `spring | damper | inerter`, keep their fastest mode a factor of
+/// several below the cap (the margin is what lets the search reach them and their neighbours).
+#[test]
+fn mode_cap_keeps_the_paper_devices() {
+    use shimmy::paper::Case;
+    use shimmy::search::mode_cap::{DEFAULT_MAX_MODE_RATE, spectral_radius};
+    for case in [
+        Case::Default,
+        Case::S1,
+        Case::S2,
+        Case::S1Dagger,
+        Case::S2Dagger,
+    ] {
+        let d = shimmy::study::paper_device(case);
+        let mut m = RuntimeGear::new("spring(k) | damper(c) | inerter(b)").unwrap();
+        m.set("k", d.k).unwrap();
+        m.set("c", d.c).unwrap();
+        // S1 and the default have no inerter: the smallest inerter of the search's box.
+        m.set("b", d.b.max(1.0)).unwrap();
+        let n = m.state_count();
+        let mut a = vec![0.0; n * n];
+        m.state_matrix_into(&mut a).unwrap();
+        let rate = spectral_radius(&a, n);
+        assert!(
+            rate < DEFAULT_MAX_MODE_RATE / 3.0,
+            "{case:?}: fastest mode {rate:.3e} 1/s too close to the cap"
+        );
+    }
+}
+
+/// A stiff corner of the box, a spring of 1e8 N m/rad in series with a damper of 1e2 N m s/rad
+/// (relaxation time c/k = 1 µs, a mode at 1e6 1/s), is refused with a message naming the cap,
+/// and the refusal is counted; the same device at moderate values is accepted.
+#[test]
+fn mode_cap_refuses_a_stiff_corner() {
+    use shimmy::search::mode_cap::{DEFAULT_MAX_MODE_RATE, ModeCapped};
+    let plain = RuntimeGear::new("spring(k1) + damper(c1)").unwrap();
+    let mut m = ModeCapped::new(Box::new(plain), DEFAULT_MAX_MODE_RATE);
+    let exp = shimmy::experiment::Experiment::default();
+    m.set("k1", 1e8).unwrap();
+    m.set("c1", 1e2).unwrap();
+    let e = exp.psi_of(&m).unwrap_err().to_string();
+    assert!(e.contains("fastest mode") && e.contains("cap"), "{e}");
+    assert_eq!(m.refused(), 1);
+    m.set("k1", 1e5).unwrap();
+    m.set("c1", 1e3).unwrap();
+    let psi = exp.psi_of(&m).unwrap();
+    assert!(psi.peak.is_finite() && psi.peak > 0.0);
+    assert_eq!(m.refused(), 1);
 }

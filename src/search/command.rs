@@ -51,6 +51,10 @@ pub struct SearchArgs {
     /// Random starts of the global stage per network.
     #[arg(long, value_name = "M", default_value_t = 8)]
     pub starts: usize,
+    /// Refuse element values whose fastest mode |λ| exceeds this (1/s): above it the
+    /// device acts like its limit network, which is searched itself.
+    #[arg(long = "max-mode-rate", value_name = "R", default_value_t = super::mode_cap::DEFAULT_MAX_MODE_RATE)]
+    pub max_mode_rate: f64,
     /// Run only shard I of N (1-based), e.g. a Slurm array task.
     #[arg(long, value_name = "I/N", default_value = "1/1")]
     pub shard: String,
@@ -180,6 +184,7 @@ pub fn settings(a: &SearchArgs) -> Result<(SearchSettings, Manifest), CliError> 
         starts: a.starts,
         seed: a.seed,
         shard,
+        max_mode_rate: a.max_mode_rate,
         ..Default::default()
     };
     s.optimiser.t_settle_max = a.t_settle_max;
@@ -198,6 +203,7 @@ pub fn settings(a: &SearchArgs) -> Result<(SearchSettings, Manifest), CliError> 
             s.optimiser.c_bounds,
             s.optimiser.b_bounds,
         ],
+        max_mode_rate: a.max_mode_rate,
         gear_values: gear,
         band_ref: a.params.band_ref.clone(),
     };

@@ -8,9 +8,17 @@
 //!
 //! minimise ψ_peak(x)  subject to  t_settle(x) ≤ t_max  (and, for †, second peak ≤ bound).
 //!
-//! The optimiser is a seeded global stage (several log-uniform random starts plus the
-//! geometric centre of the box; the best by the usual feasible-first order is kept), then the
-//! stages of [`crate::device_opt::optimise_model`]: pattern search, Nelder–Mead, refinement.
+//! The optimiser is a seeded global stage (the geometric centre of the box and `starts` points
+//! of a Halton sequence in the log box, shifted by a random vector from the network's seed:
+//! low-discrepancy, so few starts cover the box evenly; the best by the usual feasible-first
+//! order is kept), then the stages of [`crate::device_opt::optimise_model`]: pattern search,
+//! Nelder–Mead, refinement.
+//!
+//! **Fastest-mode cap** ([`mode_cap`]). Element values whose gear-with-device state matrix has
+//! a mode faster than `max_mode_rate` (default 10⁴ s⁻¹, about thirty times the fastest mode
+//! of the gear with the paper's devices, ≈ 3·10² s⁻¹) are refused as infeasible: there the device acts like its limit network (the element
+//! that sets the fast mode rigid or absent), which is searched on its own, and the exact
+//! propagator's cost grows with that rate (its step count is T ρ(A)).
 //! The seed of a network is derived from its canonical key and the run's seed, so a network's
 //! result does not depend on which shard or thread ran it, and merged shards equal one run.
 //!
@@ -31,6 +39,7 @@
 
 pub mod command;
 pub mod figures;
+pub mod mode_cap;
 pub mod network;
 pub mod rank;
 pub mod settings;

@@ -1,8 +1,9 @@
 //! One network of the search: derive the gear with it, optimise its element values from a
 //! seeded global stage, re-check the optimum with DP5.
 
+use super::mode_cap::ModeCapped;
 use super::settings::SearchSettings;
-use crate::device_opt::{self, Vary};
+use crate::device_opt::{self, DeviceOptSettings, Vary};
 use crate::experiment::{Experiment, Metrics};
 use crate::gear::model::GearModel;
 use crate::gear::runtime::RuntimeGear;
@@ -13,6 +14,7 @@ use serde::{Deserialize, Serialize};
 use solver::integrate::Dp5Settings;
 use solver::metrics::Method;
 use std::collections::BTreeMap;
+use std::time::Instant;
 
 /// Agreement required between the DP5 re-check and the exact path: the 1e-6, on
 /// amplitudes relative to ψ_peak and on t_settle relative to t_max.
@@ -82,6 +84,25 @@ pub struct NetworkResult {
     pub message: String,
     /// The seed the global stage used.
     pub seed: u64,
+    /// Evaluations refused by the fastest-mode cap ([`super::mode_cap`]).
+    #[serde(default)]
+    pub refused: usize,
+    /// Where the network's time went (not part of the result: it differs between runs).
+    #[serde(default)]
+    pub timing: NetworkTiming,
+}
+
+/// Wall-clock time of each phase of one network (s), on the thread that ran it.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct NetworkTiming {
+    /// Deriving the gear with the device at run time.
+    pub derive: f64,
+    /// The global stage.
+    pub global: f64,
+    /// Pattern search, Nelder–Mead and refinement.
+    pub local: f64,
+    /// The DP5 re-check of the optimum.
+    pub dp5: f64,
 }
 
 /// FNV-1a of the key: a hash fixed by its definition (std's hasher may change between Rust
@@ -164,27 +185,43 @@ pub fn optimise_network(
         dp5: None,
         message: String::new(),
         seed,
+        refused: 0,
+        timing: NetworkTiming::default(),
     };
-    let mut model = match RuntimeGear::new(&base.expression) {
+    let clock = Instant::now();
+    let mut plain = match RuntimeGear::new(&base.expression) {
         Ok(m) => m,
         Err(e) => return failed(base, e.to_string()),
     };
     for (name, value) in &settings.gear_values {
-        if let Err(e) = model.set(name, *value) {
+        if let Err(e) = plain.set(name, *value) {
             return failed(base, e.to_string());
         }
     }
+    let mut timing = NetworkTiming {
+        derive: clock.elapsed().as_secs_f64(),
+        ..Default::default()
+    };
+    let mut model = ModeCapped::new(Box::new(plain.clone()), settings.max_mode_rate);
     let vary = bounds(net, settings);
 
-    // Global stage: the box centre and `starts` log-uniform points, the best kept.
+    // Global stage: the box centre and `starts` points of a randomly shifted Halton sequence
+    // (low-discrepancy: the starts cover the box evenly), the best kept.
+    let clock = Instant::now();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let shift: Vec<f64> = vary.iter().map(|_| rng.random::<f64>()).collect();
     let mut best: Option<((f64, f64), Vec<f64>)> = None;
     let mut evaluations = 0;
     for s in 0..=settings.starts {
         let x: Vec<f64> = vary
             .iter()
-            .map(|v| {
-                let u = if s == 0 { 0.5 } else { rng.random::<f64>() };
+            .enumerate()
+            .map(|(d, v)| {
+                let u = if s == 0 {
+                    0.5
+                } else {
+                    (halton(s, PRIMES[d % PRIMES.len()]) + shift[d]).fract()
+                };
                 (v.lo.ln() + u * (v.hi.ln() - v.lo.ln())).exp()
             })
             .collect();
@@ -203,25 +240,48 @@ pub fn optimise_network(
             }
         }
     }
+    timing.global = clock.elapsed().as_secs_f64();
     let Some((_, x0)) = best else {
         return failed(
             NetworkResult {
                 evaluations,
+                refused: model.refused(),
+                timing,
                 ..base
             },
-            "no start of the global stage could be evaluated".into(),
+            "no start of the global stage could be evaluated (or every one was above the fastest-mode cap)".into(),
         );
     };
     for (v, xi) in vary.iter().zip(&x0) {
         // Values in range were accepted above.
         let _ = model.set(&v.name, *xi);
     }
-    let opt = match device_opt::optimise_model(&model, &vary, experiment, &settings.optimiser) {
+    let clock = Instant::now();
+    let mut opt = device_opt::optimise_model(&model, &vary, experiment, &settings.optimiser);
+    // The refinement's finite differences may step onto a point above the mode cap, whose
+    // infinite constraint values its QP refuses: keep the earlier stages' result, labelled.
+    let mut notes = Vec::new();
+    if let Err(e) = &opt
+        && settings.optimiser.refine.is_some()
+    {
+        notes.push(format!(
+            "refine failed ({e}); pattern search and Nelder-Mead rerun without it, their evaluations counted once"
+        ));
+        let without = DeviceOptSettings {
+            refine: None,
+            ..settings.optimiser.clone()
+        };
+        opt = device_opt::optimise_model(&model, &vary, experiment, &without);
+    }
+    timing.local = clock.elapsed().as_secs_f64();
+    let opt = match opt {
         Ok(o) => o,
         Err(e) => {
             return failed(
                 NetworkResult {
                     evaluations,
+                    refused: model.refused(),
+                    timing,
                     ..base
                 },
                 e.to_string(),
@@ -230,9 +290,11 @@ pub fn optimise_network(
     };
     evaluations += opt.evaluations;
     for (n, v) in &opt.values {
-        let _ = model.set(n, *v);
+        let _ = plain.set(n, *v);
     }
-    let dp5 = dp5_check(&model, experiment, &opt.metrics, settings);
+    let clock = Instant::now();
+    let dp5 = dp5_check(&plain, experiment, &opt.metrics, settings);
+    timing.dp5 = clock.elapsed().as_secs_f64();
     let status = match (&dp5, opt.feasible) {
         (Err(_), _) => NetworkStatus::Unverified,
         (Ok(_), false) => NetworkStatus::Infeasible,
@@ -242,10 +304,16 @@ pub fn optimise_network(
     let mut message: Vec<String> = opt
         .stages
         .iter()
-        .map(|s| format!("{}: {}", s.name, s.status))
+        .map(|s| format!("{}: {} ({} ev)", s.name, s.status, s.evaluations))
         .collect();
-    if let Err(e) = &dp5 {
-        message.push(format!("DP5 re-check failed: {e}"));
+    message.extend(notes);
+    match &dp5 {
+        Err(e) => message.push(format!("DP5 re-check failed: {e}")),
+        Ok(d) if !d.agrees => message.push(format!(
+            "DP5 disagrees with the exact path by {:.2e}",
+            d.deviation
+        )),
+        Ok(_) => {}
     }
     NetworkResult {
         values: opt.values.iter().cloned().collect(),
@@ -257,8 +325,25 @@ pub fn optimise_network(
         status,
         dp5: dp5.ok(),
         message: message.join("; "),
+        refused: model.refused(),
+        timing,
         ..base
     }
+}
+
+/// Bases of the Halton sequence, one per dimension (a network has at most 7 parameters).
+const PRIMES: [u64; 7] = [2, 3, 5, 7, 11, 13, 17];
+
+/// The `i`-th point (i ≥ 1) of the van der Corput sequence in base `b`: the digits of i in
+/// base b mirrored about the radix point.
+fn halton(i: usize, b: u64) -> f64 {
+    let (mut i, mut f, mut r) = (i as u64, 1.0, 0.0);
+    while i > 0 {
+        f /= b as f64;
+        r += f * (i % b) as f64;
+        i /= b;
+    }
+    r
 }
 
 /// Re-evaluates `model` with DP5 at tolerances well below [`DP5_AGREEMENT`] and compares.

@@ -1,5 +1,6 @@
 //! Settings of a structure search, the shard a run covers, and the search's errors.
 
+use super::mode_cap::DEFAULT_MAX_MODE_RATE;
 use crate::device_opt::DeviceOptSettings;
 use std::path::PathBuf;
 
@@ -20,9 +21,13 @@ pub struct SearchSettings {
     pub seed: u64,
     /// The shard of the networks this run covers; default all (1/1).
     pub shard: Shard,
+    /// Cap on the fastest mode |λ| of the gear with the device (s⁻¹): element values above it
+    /// are refused as outside the search ([`super::mode_cap`]); default
+    /// [`DEFAULT_MAX_MODE_RATE`] = 1e4.
+    pub max_mode_rate: f64,
     /// Constraints, element bounds and local stages. Defaults: t_settle ≤ 0.110 s, no second
     /// peak bound, springs 1e3–1e8 N m/rad, dampers 1e2–1e6 N m s/rad, inerters 1–1e4 kg m²
-    /// (each several decades, log-scaled), and `optimise_model`'s stages.
+    /// (each several decades, log-scaled), and the local stages of [`local_stages`].
     pub optimiser: DeviceOptSettings,
 }
 
@@ -34,9 +39,27 @@ impl Default for SearchSettings {
             starts: 8,
             seed: 0,
             shard: Shard::ALL,
-            optimiser: DeviceOptSettings::default(),
+            max_mode_rate: DEFAULT_MAX_MODE_RATE,
+            optimiser: local_stages(),
         }
     }
+}
+
+/// The device optimiser's settings with the local stages' tolerances tied to the ranking:
+/// the pattern search stops at a mesh of 1e-4 of the log box (a 0.1 % step in a value over
+/// 5 decades) and a ψ_peak change of 1e-5 ψ_nominal, a hundredth of the 0.1 % near-tie
+/// width, instead of MATLAB's 1e-6; Nelder–Mead and the refinement (exact gradients, KKT to
+/// 1e-6) then polish from there with their defaults. No iteration trace is recorded.
+pub fn local_stages() -> DeviceOptSettings {
+    let mut o = DeviceOptSettings::default();
+    o.pattern.mesh_tolerance = 1e-4;
+    o.pattern.step_tolerance = 1e-4;
+    o.pattern.function_tolerance = 1e-5;
+    o.pattern.record_trace = false;
+    if let Some(nm) = o.nelder_mead.as_mut() {
+        nm.record_trace = false;
+    }
+    o
 }
 
 impl SearchSettings {
@@ -44,6 +67,12 @@ impl SearchSettings {
     pub fn validate(&self) -> Result<(), SearchError> {
         if self.max_elements == 0 || self.max_elements > MAX_ELEMENTS {
             return Err(SearchError::MaxElements(self.max_elements));
+        }
+        let r = self.max_mode_rate;
+        if !(r.is_finite() && r > 0.0) {
+            return Err(SearchError::Setting(format!(
+                "--max-mode-rate must be a positive rate in 1/s, got {r}"
+            )));
         }
         let t = self.optimiser.t_settle_max;
         if !(t.is_finite() && t > 0.0) {

@@ -36,6 +36,8 @@ pub struct Manifest {
     pub second_peak_max: Option<f64>,
     /// Spring, damper, inerter bounds.
     pub bounds: [(f64, f64); 3],
+    /// Cap on the fastest mode (1/s).
+    pub max_mode_rate: f64,
     /// Gear values set on every model.
     pub gear_values: Vec<(String, f64)>,
     /// Settling band reference as given (`paper`, `computed` or rad).
