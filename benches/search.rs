@@ -15,13 +15,20 @@ use shimmy::search::network::{NetworkResult, NetworkStatus, optimise_network};
 use shimmy::search::settings::SearchSettings;
 use std::time::Instant;
 
-/// User + system CPU time of this process (s).
+/// User + system CPU time of this process (s), from `/proc/self/stat` (fields 14 and 15, in
+/// clock ticks of 1/100 s, Linux's fixed USER_HZ); `NaN` elsewhere.
 fn cpu_seconds() -> f64 {
-    // SAFETY: getrusage writes into the zeroed struct it is given and reads nothing else.
-    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
-    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) };
-    let tv = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
-    tv(u.ru_utime) + tv(u.ru_stime)
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // The command name (field 2) is in parentheses and may hold spaces: count after it.
+    let after = stat.rsplit_once(')').map_or("", |(_, rest)| rest);
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    let ticks = |i: usize| fields.get(i).and_then(|f| f.parse::<f64>().ok());
+    match (ticks(11), ticks(12)) {
+        (Some(u), Some(s)) => (u + s) / 100.0,
+        _ => f64::NAN,
+    }
 }
 
 fn load_average() -> String {
