@@ -173,37 +173,19 @@ fn state_matrix(c: &mut Criterion) {
         generated_params::<Fokker100S2>(&p2),
     );
     g.bench_function(BenchmarkId::new("generated", "default"), |b| {
-        b.iter(|| {
-            black_box(
-                Fokker100Default::new(black_box(q0.clone()))
-                    .unwrap()
-                    .state_matrix(),
-            )
-        })
+        b.iter(|| black_box(Fokker100Default::new(black_box(q0)).unwrap().state_matrix()))
     });
     g.bench_function(BenchmarkId::new("hand", "default"), |b| {
         b.iter(|| black_box(FokkerS1::new(black_box(&p1)).unwrap().state_matrix()))
     });
     g.bench_function(BenchmarkId::new("generated", "s1"), |b| {
-        b.iter(|| {
-            black_box(
-                Fokker100S1::new(black_box(q1.clone()))
-                    .unwrap()
-                    .state_matrix(),
-            )
-        })
+        b.iter(|| black_box(Fokker100S1::new(black_box(q1)).unwrap().state_matrix()))
     });
     g.bench_function(BenchmarkId::new("hand", "s1"), |b| {
         b.iter(|| black_box(FokkerS1::new(black_box(&p1)).unwrap().state_matrix()))
     });
     g.bench_function(BenchmarkId::new("generated", "s2"), |b| {
-        b.iter(|| {
-            black_box(
-                Fokker100S2::new(black_box(q2.clone()))
-                    .unwrap()
-                    .state_matrix(),
-            )
-        })
+        b.iter(|| black_box(Fokker100S2::new(black_box(q2)).unwrap().state_matrix()))
     });
     g.bench_function(BenchmarkId::new("hand", "s2"), |b| {
         b.iter(|| black_box(FokkerS2::new(black_box(&p2)).unwrap().state_matrix()))
