@@ -1,6 +1,6 @@
 //! The subcommands of the `shimmy` CLI, as library functions (so tests can call them).
 //!
-//! Every failure is a [`CliError`]: one line for the user, exit code 2 from `main`.
+//! Every failure is a [`CliError`](enum@CliError): one line for the user, exit code 2 from `main`.
 //!
 //! Parameters are checked before any work: the physical domains the spec declares
 //! ([`crate::gear::preset`], in [`super::options::gear_params`]), the layout's names (`b` only for S2), and the scale of the state

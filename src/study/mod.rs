@@ -8,7 +8,7 @@
 //! - [`stability`]: eigenvalues, modes, the critical speed and stability maps;
 //! - [`calibration`]: the unknown parameters identified from the paper's reported numbers;
 //! - [`paper`]: those reported numbers;
-//! - [`reproduce`]: the paper's whole study on the built-in gear's layout presets.
+//! - [`reproduce`](mod@reproduce): the paper's whole study on the built-in gear's layout presets.
 //!
 //! Data flows one way: gear model → solver → these modules; none of them uses the CLI or
 //! the report.
