@@ -48,7 +48,7 @@ pub struct SearchArgs {
     /// Run seed (combined with each network's key).
     #[arg(long, value_name = "K", default_value_t = 0)]
     pub seed: u64,
-    /// Random starts of the global stage per network.
+    /// Starts of the global stage per network (points of a shifted Halton sequence).
     #[arg(long, value_name = "M", default_value_t = 8)]
     pub starts: usize,
     /// Refuse element values whose fastest mode |λ| exceeds this (1/s): above it the

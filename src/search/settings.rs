@@ -15,7 +15,7 @@ pub struct SearchSettings {
     pub max_elements: usize,
     /// Gear values set on every model before optimising (e.g. `V`), by name; default none.
     pub gear_values: Vec<(String, f64)>,
-    /// Random starts of the global stage (the box centre is tried besides); default 8.
+    /// Halton starts of the global stage (the box centre is tried besides); default 8.
     pub starts: usize,
     /// The run's seed, combined with each network's key; default 0.
     pub seed: u64,
