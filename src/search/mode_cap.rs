@@ -3,8 +3,8 @@
 //!
 //! **Why.** The exact propagator splits the window T into n ≈ T ρ(A) / θ_max steps (ρ the
 //! spectral radius, θ_max = 1), so the cost of one evaluation grows with the fastest mode. The
-//! corners of the log box make modes of 10⁵–10⁶ s⁻¹: a spring of 10⁸ N m/rad in series with a
-//! damper of 10² N m s/rad relaxes in c/k = 1 µs, a spring of 10⁸ on an inerter of 1 kg m²
+//! corners of the log box make modes far above the gear's (the cap refused 1.7 % of the
+//! evaluations of an N ≤ 5 search); e.g. a spring of 10⁸ N m/rad on an inerter of 1 kg m²
 //! rings at 10⁴ rad/s. The gear's own modes with the paper's devices are below about
 //! 3·10² s⁻¹ (the S2 optimum's fastest is a 49 Hz mode, |λ| ≈ 3.1·10² s⁻¹). Towards such a
 //! corner the element that sets the fast mode becomes, over the gear's time scales, rigid
