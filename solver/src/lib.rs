@@ -43,6 +43,7 @@
 //! ```
 #![warn(missing_docs)]
 
+mod eigen;
 pub mod error;
 pub mod guard;
 pub mod integrate;

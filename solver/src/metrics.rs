@@ -47,7 +47,7 @@ use crate::integrate::{
     DenseOutput, Dp5Settings, IntegrationStatus, Rk4Settings, dopri5::run_dp5, rk4::run_rk4,
 };
 use crate::linear::{ExactPropagator, ExactSettings};
-use crate::poly::{OutputSegment, StepEnd, monotone_root, sign};
+use crate::poly::{OutputSegment, StepEnd, monotone_root_hermite, sign};
 
 /// The paper's window, s.
 pub const PAPER_WINDOW: f64 = 0.5;
@@ -294,21 +294,25 @@ impl MetricsAccumulator {
         }
     }
 
-    /// Band bookkeeping on a piece [a, b] of the step on which y is monotone, with y(a) = ya
-    /// and y(b) = yb; the polynomial is only needed (and built) if the piece crosses the band.
+    /// Band bookkeeping on a piece [a, b] of the step on which y is monotone, with y(a) = ya,
+    /// y(b) = yb and slopes dy/dθ `sa`, `sb` there; the polynomial is only needed (and built)
+    /// if the piece crosses the band.
     fn band_piece<F: Fn() -> OutputSegment>(
         &mut self,
         t0: f64,
         h: f64,
         (a, b): (f64, f64),
         (ya, yb): (f64, f64),
+        (sa, sb): (f64, f64),
         poly: &F,
     ) {
         if yb.abs() > self.band {
             self.last_outside = Some(t0 + b * h);
         } else if ya.abs() > self.band {
             let level = self.band.copysign(ya);
-            self.last_outside = Some(t0 + monotone_root(&poly(), level, a, b) * h);
+            let theta =
+                monotone_root_hermite(&poly(), level, (a, ya - level, sa), (b, yb - level, sb));
+            self.last_outside = Some(t0 + theta * h);
         }
     }
 
@@ -396,12 +400,13 @@ impl MetricsAccumulator {
         ext: &[(f64, f64)],
         poly: F,
     ) {
-        let (mut a, mut ya) = (0.0, start.y);
+        // The slope is start.dy at θ = 0, zero at an extremum and end.dy at θ = 1.
+        let (mut a, mut ya, mut sa) = (0.0, start.y, start.dy);
         for &(theta, y) in ext {
-            self.band_piece(t0, h, (a, theta), (ya, y), &poly);
-            (a, ya) = (theta, y);
+            self.band_piece(t0, h, (a, theta), (ya, y), (sa, 0.0), &poly);
+            (a, ya, sa) = (theta, y, 0.0);
         }
-        self.band_piece(t0, h, (a, 1.0), (ya, end.y), &poly);
+        self.band_piece(t0, h, (a, 1.0), (ya, end.y), (sa, end.dy), &poly);
     }
 
     fn finish_step(&mut self, t0: f64, h: f64, end: StepEnd) {
@@ -432,14 +437,28 @@ impl MetricsAccumulator {
             && sign(start.dy) == self.slope_sign
             && sign(end.dy) == -self.slope_sign;
         let mut cuts = [0.0, 1.0, 1.0];
+        // y″ (d²y/dθ²) at each cut: known at the ends, zero at the root of y″.
+        let mut curv = [start.ddy, end.ddy, end.ddy];
         let mut n_cuts = 2;
         if inflects && !single_flip {
-            cuts[1] = monotone_root(&d1.derivative(), 0.0, 0.0, 1.0);
+            let d2 = d1.derivative();
+            // y‴ at the ends for the Hermite start: 6c₃ at θ = 0, Σ j(j−1)(j−2)cⱼ at θ = 1.
+            let c = p.coeffs();
+            let s0 = 6.0 * c.get(3).copied().unwrap_or(0.0);
+            let s1: f64 = c
+                .iter()
+                .enumerate()
+                .skip(3)
+                .map(|(j, cj)| (j * (j - 1) * (j - 2)) as f64 * cj)
+                .sum();
+            cuts[1] = monotone_root_hermite(&d2, 0.0, (0.0, start.ddy, s0), (1.0, end.ddy, s1));
+            curv = [start.ddy, 0.0, end.ddy];
             n_cuts = 3;
         }
         // Extrema: sign changes of y′ against the slope sign carried so far.
-        for w in cuts[..n_cuts].windows(2) {
+        for (i, w) in cuts[..n_cuts].windows(2).enumerate() {
             let (a, b) = (w[0], w[1]);
+            let (sa, sb) = (curv[i], curv[i + 1]);
             let fa = if a == 0.0 { start.dy } else { d1.value(a) };
             let fb = if b == 1.0 { end.dy } else { d1.value(b) };
             if self.slope_sign == 0 {
@@ -453,7 +472,7 @@ impl MetricsAccumulator {
                 let theta = if sign(fa) == -self.slope_sign {
                     a // The sign flipped at the boundary itself.
                 } else {
-                    monotone_root(&d1, 0.0, a, b)
+                    monotone_root_hermite(&d1, 0.0, (a, fa, sa), (b, fb, sb))
                 };
                 let kind = if self.slope_sign > 0 {
                     ExtremumKind::Maximum

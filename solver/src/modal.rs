@@ -15,9 +15,19 @@
 //!
 //! ## Decomposition
 //! A is balanced by a bounded Parlett–Reinsch loop of powers of two (private, at most
-//! [`BALANCE_SWEEPS`] sweeps, so no input can make it loop for ever); eigenvalues come from the
-//! real Schur form with an iteration limit; each eigenvector from two steps of inverse iteration
-//! (one complex LU of B − λI reused for both, λ nudged off the exact eigenvalue by a relative 10⁻¹²·‖B‖).
+//! [`BALANCE_SWEEPS`] sweeps, so no input can make it loop for ever); the eigenvalues come from
+//! the crate's stack-allocated Hessenberg reduction and Francis double-shift QR (bounded
+//! sweeps per eigenvalue); each eigenvector from two steps of inverse iteration (one complex LU
+//! of B − λI reused for both, λ nudged off the exact eigenvalue by a relative 10⁻¹²·‖B‖), once
+//! per conjugate pair (the partner is the conjugate vector). Everything is `SMatrix` on the
+//! stack: no allocation on the evaluation path.
+//!
+//! ## Cost
+//! Per grid step, one complex product per modal term advances wₖ, and y, y′, y″ at the step's
+//! end are Re Σₖ wₖ (μₖʲ/j!), j ≤ 2, from a table of μₖʲ/j! built once per evaluation (μₖ is
+//! the same on every step); the Taylor polynomial of an event step is read off the same table
+//! (two real products per term and coefficient). Events are then located as on every path
+//! (Newton from a cubic Hermite start, [`crate::poly`]).
 //!
 //! ## Fallback
 //! The modal sum loses about κ(V)·ε of the modal amplitudes to round-off, κ(V) the condition
@@ -29,7 +39,7 @@
 
 use std::ops::SubAssign;
 
-use nalgebra::{Complex, DMatrix, SMatrix, SVector};
+use nalgebra::{Complex, SMatrix, SVector};
 
 use crate::error::{SolverError, check_matrix_finite};
 use crate::integrate::IntegrationStatus;
@@ -188,11 +198,9 @@ impl<const N: usize> Lu<N> {
         }
         let mut perm: [usize; N] = std::array::from_fn(|i| i);
         for col in 0..N {
-            let p = (col..N)
-                .max_by(|&i, &j| lu[(i, col)].norm().total_cmp(&lu[(j, col)].norm()))
-                .unwrap_or(col);
+            let p = pivot_row(&lu, col);
             let piv = lu[(p, col)];
-            if !(piv.norm() > 0.0 && piv.norm().is_finite()) {
+            if !(cabs1(piv) > 0.0 && cabs1(piv).is_finite()) {
                 return None;
             }
             lu.swap_rows(col, p);
@@ -237,11 +245,9 @@ fn solve_in_place<const N: usize, const M: usize>(
     r: &mut SMatrix<C64, N, M>,
 ) -> bool {
     for col in 0..N {
-        let p = (col..N)
-            .max_by(|&i, &j| m[(i, col)].norm().total_cmp(&m[(j, col)].norm()))
-            .unwrap_or(col);
+        let p = pivot_row(m, col);
         let piv = m[(p, col)];
-        if !(piv.norm() > 0.0 && piv.norm().is_finite()) {
+        if !(cabs1(piv) > 0.0 && cabs1(piv).is_finite()) {
             return false;
         }
         m.swap_rows(col, p);
@@ -273,9 +279,34 @@ fn solve_in_place<const N: usize, const M: usize>(
     r.iter().all(|z| z.re.is_finite() && z.im.is_finite())
 }
 
+/// |Re z| + |Im z|: the pivot measure of LAPACK's complex LU (no square root, no `hypot`).
+fn cabs1(z: C64) -> f64 {
+    z.re.abs() + z.im.abs()
+}
+
+/// The row at or below `col` with the largest [`cabs1`] entry in column `col`.
+fn pivot_row<const N: usize, const M: usize>(m: &SMatrix<C64, N, M>, col: usize) -> usize {
+    let mut best = col;
+    let mut size = cabs1(m[(col, col)]);
+    for i in col + 1..N {
+        let s = cabs1(m[(i, col)]);
+        if s > size {
+            (best, size) = (i, s);
+        }
+    }
+    best
+}
+
+/// ‖M‖₁, the largest column sum of moduli. The moduli are √(re² + im²) without `hypot`'s
+/// overflow care: an entry past 10¹⁵⁴ gives ∞, which reads as "ill-conditioned" (fallback).
 fn norm1_cols<const N: usize>(m: &SMatrix<C64, N, N>) -> f64 {
     (0..N)
-        .map(|j| m.column(j).iter().map(|z| z.norm()).sum::<f64>())
+        .map(|j| {
+            m.column(j)
+                .iter()
+                .map(|z| (z.re * z.re + z.im * z.im).sqrt())
+                .sum::<f64>()
+        })
         .fold(0.0, f64::max)
 }
 
@@ -305,15 +336,9 @@ impl<const N: usize> ModalDecomposition<N> {
         }
         let mut b = *a;
         let d = balance(&mut b);
-        let schur = match nalgebra::linalg::Schur::try_new(
-            DMatrix::from_column_slice(N, N, b.as_slice()),
-            f64::EPSILON,
-            100 * N,
-        ) {
-            Some(s) => s,
-            None => return Ok(Err(FallbackReason::SchurNoConvergence)),
+        let Some(ev) = crate::eigen::real_eigenvalues(&b) else {
+            return Ok(Err(FallbackReason::SchurNoConvergence));
         };
-        let ev = schur.complex_eigenvalues();
         let bc: SMatrix<C64, N, N> = b.map(|x| C64::new(x, 0.0));
         let norm_b = norm1_cols(&bc).max(f64::MIN_POSITIVE);
         let mut lambda = SVector::<C64, N>::zeros();
@@ -324,7 +349,8 @@ impl<const N: usize> ModalDecomposition<N> {
         for k in 0..N {
             let l = ev[k];
             lambda[k] = l;
-            // The lower member of a conjugate pair takes the conjugate of its partner's vector.
+            // The lower member of a conjugate pair (it follows its partner) takes the conjugate
+            // of its partner's vector.
             if l.im < 0.0 && k > 0 && ev[k - 1] == l.conj() {
                 let col = v.column(k - 1).map(|z| z.conj());
                 v.set_column(k, &col);
@@ -498,15 +524,45 @@ impl<const N: usize> ModalDecomposition<N> {
     }
 }
 
+/// The output's modal terms as [`ModalDecomposition::output_terms`], in a stack array: the
+/// first `count` entries are used.
+struct Terms<const N: usize> {
+    terms: [(C64, C64, f64); N],
+    count: usize,
+}
+
+impl<const N: usize> ModalDecomposition<N> {
+    fn terms(&self, x0: &SVector<f64, N>, output: &SVector<f64, N>) -> Terms<N> {
+        let (cv, beta) = self.projections(x0, output);
+        let mut terms = [(C64::new(0.0, 0.0), C64::new(0.0, 0.0), 0.0); N];
+        let mut count = 0;
+        for k in 0..N {
+            let l = self.lambda[k];
+            if l.im >= 0.0 {
+                let weight = if l.im > 0.0 { 2.0 } else { 1.0 };
+                terms[count] = (cv[k] * beta[k], l, weight);
+                count += 1;
+            }
+        }
+        Terms { terms, count }
+    }
+}
+
 /// Streams the metrics of y(t) = Σ weight·Re(rₖ e^{λₖt}) over [0, window] (see the module docs).
+///
+/// Per step: one complex product per term to advance wₖ = rₖe^{λₖtₖ}, and y, y′, y″ at the
+/// step's end as Re Σ wₖ (μₖʲ/j!) for j ≤ 2. The table μₖʲ/j! is the same on every step, so
+/// the Taylor polynomial of an event step costs two real products per term and coefficient.
 fn modal_metrics<const N: usize>(
-    terms: &[(C64, C64, f64)],
+    terms: &Terms<N>,
     window: f64,
     band: f64,
     max_step_norm: f64,
     record: bool,
     initial: [f64; 3],
 ) -> Result<ResponseAnalysis, SolverError> {
+    let m = terms.count.min(N);
+    let terms = &terms.terms[..m];
     let rho = terms.iter().map(|t| t.1.norm()).fold(0.0, f64::max);
     let n = (window * rho / max_step_norm).ceil().max(1.0);
     if n > 1e8 {
@@ -519,24 +575,47 @@ fn modal_metrics<const N: usize>(
     let n_steps = n as usize;
     let h = window / n;
     let len = taylor_degree(rho * h) + 1;
-    let m = terms.len().min(N);
-    let mut w = [C64::new(0.0, 0.0); N];
-    let mut mu = [C64::new(0.0, 0.0); N];
-    let mut e = [C64::new(0.0, 0.0); N];
-    for (k, &(r, l, weight)) in terms.iter().take(m).enumerate() {
-        w[k] = r * weight;
-        mu[k] = l * h;
-        e[k] = mu[k].exp();
-    }
-    let ends = |w: &[C64]| {
-        let (mut y, mut dy, mut ddy) = (0.0, 0.0, 0.0);
-        for (wk, mk) in w.iter().zip(&mu[..m]) {
-            let a = wk * mk;
-            y += wk.re;
-            dy += a.re;
-            ddy += (a * mk).re;
+    // Real and imaginary parts in separate arrays over all N slots (slots past the terms stay
+    // zero and contribute nothing), so that every loop below has a constant trip count and
+    // compiles to straight-line vector code.
+    let (mut wre, mut wim) = ([0.0; N], [0.0; N]);
+    let (mut ere, mut eim) = ([0.0; N], [0.0; N]);
+    // table[j][k] = μₖʲ/j!, μₖ = λₖh; at least three rows for y, y′, y″ at the step ends.
+    let rows = len.max(3).min(MAX_COEFFS);
+    let (mut tre, mut tim) = ([[0.0; N]; MAX_COEFFS], [[0.0; N]; MAX_COEFFS]);
+    for (k, &(r, l, weight)) in terms.iter().enumerate() {
+        let w0 = r * weight;
+        (wre[k], wim[k]) = (w0.re, w0.im);
+        let mu = l * h;
+        let e = mu.exp();
+        (ere[k], eim[k]) = (e.re, e.im);
+        let mut t = C64::new(1.0, 0.0);
+        for j in 0..rows {
+            if j > 0 {
+                t = t * mu * (1.0 / j as f64);
+            }
+            (tre[j][k], tim[j][k]) = (t.re, t.im);
         }
-        StepEnd { y, dy, ddy }
+    }
+    // Re Σₖ wₖ tₖ for row j of the table, summed in four interleaved partial sums.
+    let re_dot = |wre: &[f64; N], wim: &[f64; N], j: usize| -> f64 {
+        let (a, b) = (&tre[j], &tim[j]);
+        let mut part = [0.0; 4];
+        for k in 0..N {
+            part[k % 4] += wre[k] * a[k] - wim[k] * b[k];
+        }
+        (part[0] + part[1]) + (part[2] + part[3])
+    };
+    let ends = |wre: &[f64; N], wim: &[f64; N]| {
+        let mut part = [0.0; 4];
+        for k in 0..N {
+            part[k % 4] += wre[k];
+        }
+        StepEnd {
+            y: (part[0] + part[1]) + (part[2] + part[3]),
+            dy: re_dot(wre, wim, 1),
+            ddy: 2.0 * re_dot(wre, wim, 2),
+        }
     };
     let mut acc = MetricsAccumulator::new(band, record);
     // At t = 0 the exact y, y′, y″ = c·x₀, c·Ax₀, c·A²x₀ replace the modal sums: where they
@@ -549,11 +628,12 @@ fn modal_metrics<const N: usize>(
         ddy: ddy0 * h * h,
     };
     for k in 0..n_steps {
-        let mut next = w;
-        for j in 0..m {
-            next[j] = w[j] * e[j];
+        let (mut nre, mut nim) = ([0.0; N], [0.0; N]);
+        for j in 0..N {
+            nre[j] = wre[j] * ere[j] - wim[j] * eim[j];
+            nim[j] = wre[j] * eim[j] + wim[j] * ere[j];
         }
-        let end = ends(&next[..m]);
+        let end = ends(&nre, &nim);
         if !(end.y.is_finite() && end.dy.is_finite()) {
             return Err(SolverError::NonFiniteState {
                 t: (k + 1) as f64 * h,
@@ -561,23 +641,17 @@ fn modal_metrics<const N: usize>(
             });
         }
         let t0 = k as f64 * h;
-        let cur = w;
+        let (cre, cim) = (&wre, &wim);
         let poly = || {
             let mut c = [0.0; MAX_COEFFS];
-            let mut p = cur;
             for (j, cj) in c[..len].iter_mut().enumerate() {
-                if j > 0 {
-                    for i in 0..m {
-                        p[i] = p[i] * mu[i] / j as f64;
-                    }
-                }
-                *cj = p[..m].iter().map(|z| z.re).sum();
+                *cj = re_dot(cre, cim, j);
             }
             OutputSegment::from_array(t0, h, c, len)
         };
         acc.push_lazy(t0, h, start, end, poly);
         start = end;
-        w = next;
+        (wre, wim) = (nre, nim);
     }
     Ok(acc.finish(IntegrationStatus::Completed))
 }
@@ -590,6 +664,39 @@ fn initial_derivatives<const N: usize>(a: &SMatrix<f64, N, N>, spec: &ResponseSp
         spec.output.dot(&ax),
         spec.output.dot(&(a * ax)),
     ]
+}
+
+impl<const N: usize> ModalDecomposition<N> {
+    /// Metrics and every extremum (time order) of the response of x′ = A x from this
+    /// decomposition of A (no fallback: the decomposition exists), on the grid of
+    /// `max_step_norm` radians per step (θ_max, in (0, 4]).
+    ///
+    /// `a` must be the matrix this decomposition was made from: only y, y′, y″ at t = 0 are
+    /// taken from it (see the module docs).
+    pub fn analyse(
+        &self,
+        a: &SMatrix<f64, N, N>,
+        spec: &ResponseSpec<N>,
+        max_step_norm: f64,
+    ) -> Result<ResponseAnalysis, SolverError> {
+        spec.validate()?;
+        if !(max_step_norm > 0.0 && max_step_norm <= crate::linear::MAX_STEP_NORM) {
+            return Err(SolverError::InvalidSetting {
+                name: "max_step_norm",
+                value: max_step_norm,
+                reason: "must be in (0, 4]",
+            });
+        }
+        let terms = self.terms(&spec.x0, &spec.output);
+        modal_metrics::<N>(
+            &terms,
+            spec.window,
+            spec.band,
+            max_step_norm,
+            true,
+            initial_derivatives(a, spec),
+        )
+    }
 }
 
 /// The response metrics of x′ = A x by the modal sum, falling back to the exact propagator
@@ -606,7 +713,7 @@ pub fn evaluate_response_modal<const N: usize>(
     spec.validate()?;
     match ModalDecomposition::new(a, settings.max_condition)? {
         Ok(dec) => {
-            let terms = dec.output_terms(&spec.x0, &spec.output);
+            let terms = dec.terms(&spec.x0, &spec.output);
             let m = modal_metrics::<N>(
                 &terms,
                 spec.window,
@@ -641,7 +748,7 @@ pub fn analyse_response_modal<const N: usize>(
     spec.validate()?;
     match ModalDecomposition::new(a, settings.max_condition)? {
         Ok(dec) => {
-            let terms = dec.output_terms(&spec.x0, &spec.output);
+            let terms = dec.terms(&spec.x0, &spec.output);
             let r = modal_metrics::<N>(
                 &terms,
                 spec.window,

@@ -135,16 +135,66 @@ impl OutputSegment {
     }
 }
 
-/// The root of `p − level` in [a, b], where `p − level` has values of opposite sign (or zero)
-/// at the ends and exactly one root between them.
+/// The root of `p − level` in [a, b], where `p − level` has the values `fa`, `fb` of opposite
+/// sign (or zero) at the ends, slopes `sa`, `sb` (d/dθ) there, and exactly one root between.
 ///
-/// Safeguarded Newton: each Newton step that leaves the current bracket is replaced by a
-/// bisection, so the bracket shrinks every iteration and the iteration cannot diverge. It stops
-/// once a step is below [`EVENT_TIME_TOL`] in time (Newton converges quadratically, so the
-/// remaining error is far smaller) or the bracket is a few ulps wide, at most 100 iterations.
-pub(crate) fn monotone_root(p: &OutputSegment, level: f64, a: f64, b: f64) -> f64 {
-    let fa = p.value(a) - level;
-    let fb = p.value(b) - level;
+/// Newton starts from the root of the cubic Hermite interpolant of those four numbers, which
+/// is O((b − a)⁴) from the root where the secant point is O((b − a)²) away, so about half the
+/// polynomial evaluations of a secant start are spent (non-finite slopes fall back to the
+/// secant point). Then safeguarded Newton: each Newton step that leaves the current bracket is
+/// replaced by a bisection, so the bracket shrinks every iteration and the iteration cannot
+/// diverge. It stops once a step is below [`EVENT_TIME_TOL`] in time (Newton converges
+/// quadratically, so the remaining error is far smaller) or the bracket is a few ulps wide, at
+/// most 100 iterations.
+pub(crate) fn monotone_root_hermite(
+    p: &OutputSegment,
+    level: f64,
+    (a, fa, sa): (f64, f64, f64),
+    (b, fb, sb): (f64, f64, f64),
+) -> f64 {
+    let l = b - a;
+    let secant = fa / (fa - fb);
+    let mut u = if secant > 0.0 && secant < 1.0 {
+        secant
+    } else {
+        0.5
+    };
+    if (sa * l).is_finite() && (sb * l).is_finite() {
+        // H(u) = c0 + c1 u + c2 u² + c3 u³ with H(0) = fa, H(1) = fb, H′(0) = l sa, H′(1) = l sb.
+        let (c0, c1) = (fa, l * sa);
+        let c2 = -3.0 * fa - 2.0 * l * sa + 3.0 * fb - l * sb;
+        let c3 = 2.0 * fa + l * sa - 2.0 * fb + l * sb;
+        let (mut lo, mut hi) = (0.0, 1.0);
+        let neg_at_lo = fa < 0.0;
+        // A few safeguarded Newton steps on the scalar cubic (bounded; only a starting point).
+        for _ in 0..4 {
+            let hv = c0 + u * (c1 + u * (c2 + u * c3));
+            let dh = c1 + u * (2.0 * c2 + u * 3.0 * c3);
+            if (hv < 0.0) == neg_at_lo {
+                lo = u;
+            } else {
+                hi = u;
+            }
+            let next = u - hv / dh;
+            u = if next > lo && next < hi {
+                next
+            } else {
+                0.5 * (lo + hi)
+            };
+        }
+    }
+    root_from(p, level, (a, fa), (b, fb), a + u * l)
+}
+
+/// The safeguarded Newton iteration of [`monotone_root_hermite`] from the start `x`, with the values
+/// `fa`, `fb` of p − level at the ends of the bracket.
+fn root_from(
+    p: &OutputSegment,
+    level: f64,
+    (a, fa): (f64, f64),
+    (b, fb): (f64, f64),
+    x: f64,
+) -> f64 {
     if fa == 0.0 {
         return a;
     }
@@ -154,8 +204,7 @@ pub(crate) fn monotone_root(p: &OutputSegment, level: f64, a: f64, b: f64) -> f6
     let tol = (EVENT_TIME_TOL / p.h.abs()).max(4.0 * f64::EPSILON);
     // Orient the bracket so that f(lo) < 0 < f(hi).
     let (mut lo, mut hi) = if fa < 0.0 { (a, b) } else { (b, a) };
-    // Start from the secant (regula falsi) point, which is exact for a linear p.
-    let mut x = a - fa * (b - a) / (fb - fa);
+    let mut x = x;
     if !(x > a.min(b) && x < a.max(b)) {
         x = 0.5 * (a + b);
     }
@@ -193,17 +242,32 @@ mod tests {
     fn root_of_a_cubic_is_found_to_round_off() {
         // p(θ) = (θ − 0.3)(θ² + 1) = θ³ − 0.3θ² + θ − 0.3, monotone on [0, 1] (p′ > 0).
         let p = OutputSegment::new(2.0, 0.5, &[-0.3, 1.0, -0.3, 1.0]);
-        let r = monotone_root(&p, 0.0, 0.0, 1.0);
+        // Unknown slopes: the iteration starts from the secant point.
+        let r = monotone_root_hermite(&p, 0.0, (0.0, -0.3, f64::NAN), (1.0, 1.4, f64::NAN));
         // The root is simple with |p′| ≈ 1.1, so round-off in p of ~1e-16 moves it ~1e-16.
         assert!((r - 0.3).abs() < 1e-15, "root {r}");
         assert!((p.t0() + r * p.h() - 2.15).abs() < 1e-15);
     }
 
     #[test]
+    fn hermite_start_finds_the_same_root() {
+        // The cubic above again, with its end values and slopes given: the Hermite
+        // interpolant of a cubic is the cubic itself, so the start is the root already.
+        let p = OutputSegment::new(2.0, 0.5, &[-0.3, 1.0, -0.3, 1.0]);
+        let (f0, s0) = p.value_and_slope(0.0);
+        let (f1, s1) = p.value_and_slope(1.0);
+        let r = monotone_root_hermite(&p, 0.0, (0.0, f0, s0), (1.0, f1, s1));
+        assert!((r - 0.3).abs() < 1e-15, "root {r}");
+        // Nonsense slopes only spoil the start, never the root.
+        let r = monotone_root_hermite(&p, 0.0, (0.0, f0, -1e300), (1.0, f1, f64::NAN));
+        assert!((r - 0.3).abs() < 1e-15, "root {r}");
+    }
+
+    #[test]
     fn level_crossing_of_a_decreasing_polynomial() {
         // p(θ) = 1 − θ², crossing level 0.75 at θ = 0.5.
         let p = OutputSegment::new(0.0, 1.0, &[1.0, 0.0, -1.0]);
-        let r = monotone_root(&p, 0.75, 0.0, 1.0);
+        let r = monotone_root_hermite(&p, 0.75, (0.0, 0.25, 0.0), (1.0, -0.75, -2.0));
         assert!((r - 0.5).abs() < 1e-15, "root {r}");
         assert!((p.dvalue(0.5) + 1.0).abs() < 1e-15);
         let d = p.derivative();
