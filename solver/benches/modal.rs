@@ -46,6 +46,13 @@ fn bench(c: &mut Criterion) {
     c.bench_function("S2 9 states: modal", |b| {
         b.iter(|| evaluate_response_modal(black_box(&a9), black_box(&s9), &modal).unwrap())
     });
+    c.bench_function("S2 9 states: modal decomposition only", |b| {
+        b.iter(|| {
+            ModalDecomposition::new(black_box(&a9), 1e5)
+                .unwrap()
+                .unwrap()
+        })
+    });
 }
 
 criterion_group!(benches, bench);

@@ -26,7 +26,7 @@ use nalgebra::SMatrix;
 use super::minimax::{MinimaxProblem, Piece, PieceError, PieceKind, PieceRole};
 use crate::error::SolverError;
 use crate::metrics::ResponseSpec;
-use crate::modal::{ModalDecomposition, ModalSettings, analyse_response_modal};
+use crate::modal::{ModalDecomposition, ModalSettings};
 
 /// The state matrix A(p) and its derivatives ∂A/∂pⱼ, one per parameter.
 pub type MatrixAndDerivatives<const N: usize> = (SMatrix<f64, N, N>, Vec<SMatrix<f64, N, N>>);
@@ -80,7 +80,8 @@ where
         let spec = &self.spec;
         let dec = ModalDecomposition::new(&a, self.modal.max_condition)?
             .map_err(PieceError::NoDerivative)?;
-        let (analysis, _) = analyse_response_modal(&a, spec, &self.modal)?;
+        self.modal.validate()?;
+        let analysis = dec.analyse(&a, spec, self.modal.max_step_norm)?;
         let m = &analysis.metrics;
         let window = spec.window;
         let y0 = spec.output.dot(&spec.x0);
