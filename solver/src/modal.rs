@@ -581,7 +581,7 @@ fn modal_metrics<const N: usize>(
     let (mut wre, mut wim) = ([0.0; N], [0.0; N]);
     let (mut ere, mut eim) = ([0.0; N], [0.0; N]);
     // table[j][k] = μₖʲ/j!, μₖ = λₖh; at least three rows for y, y′, y″ at the step ends.
-    let rows = len.max(3).min(MAX_COEFFS);
+    let rows = len.clamp(3, MAX_COEFFS);
     let (mut tre, mut tim) = ([[0.0; N]; MAX_COEFFS], [[0.0; N]; MAX_COEFFS]);
     for (k, &(r, l, weight)) in terms.iter().enumerate() {
         let w0 = r * weight;
