@@ -369,39 +369,7 @@ pub fn apply_overrides(base: &mut ParamList, overrides: &[(String, f64)]) {
 /// `max(1, len / 3)` (len in characters of `name`) and no other known name is nearer. So a name
 /// that differs only in case (distance 0) is the only suggestion besides prefix matches.
 pub fn suggest<K: AsRef<str>>(name: &str, known: &[K]) -> Vec<String> {
-    const MAX_SUGGESTIONS: usize = 3;
-    let lower: Vec<char> = name.to_lowercase().chars().collect();
-    let threshold = (lower.len() / 3).max(1);
-    let mut scored: Vec<(usize, usize, &str)> = known
-        .iter()
-        .enumerate()
-        .filter_map(|(i, k)| {
-            let k = k.as_ref();
-            if k == name {
-                return None;
-            }
-            let candidate: Vec<char> = k.to_lowercase().chars().collect();
-            let distance = edit_distance(&lower, &candidate);
-            let shorter = lower.len().min(candidate.len());
-            let prefix = shorter >= 3 && candidate[..shorter] == lower[..shorter];
-            (distance <= threshold || prefix).then_some((distance, i, k))
-        })
-        .collect();
-    // Only the nearest names by distance, plus prefix matches (a longer name often is a
-    // completion, e.g. `I_psi` for `I_psi_tot`, so those come right after a case-only match).
-    let nearest = scored.iter().map(|&(d, _, _)| d).min().unwrap_or(0);
-    let is_prefix = |k: &str| {
-        let candidate: Vec<char> = k.to_lowercase().chars().collect();
-        let shorter = lower.len().min(candidate.len());
-        shorter >= 3 && candidate[..shorter] == lower[..shorter]
-    };
-    scored.retain(|&(d, _, k)| d == nearest || is_prefix(k));
-    scored.sort_by_key(|&(d, i, k)| (d != 0, !is_prefix(k), d, i));
-    scored
-        .into_iter()
-        .take(MAX_SUGGESTIONS)
-        .map(|(_, _, k)| k.to_string())
-        .collect()
+    model_spec::suggest::suggest(name, known)
 }
 
 /// A one-line message for an unknown name of some kind, e.g.
@@ -428,31 +396,6 @@ pub fn unknown_name_message<K: AsRef<str>>(kind: &str, name: &str, known: &[K]) 
             all.join(", ")
         )
     }
-}
-
-/// Optimal-string-alignment distance between two character sequences.
-fn edit_distance(a: &[char], b: &[char]) -> usize {
-    let width = b.len() + 1;
-    let mut d = vec![0usize; (a.len() + 1) * width];
-    for i in 0..=a.len() {
-        d[i * width] = i;
-    }
-    for (j, cell) in d.iter_mut().enumerate().take(width) {
-        *cell = j;
-    }
-    for i in 1..=a.len() {
-        for j in 1..=b.len() {
-            let cost = usize::from(a[i - 1] != b[j - 1]);
-            let mut best = (d[(i - 1) * width + j] + 1)
-                .min(d[i * width + j - 1] + 1)
-                .min(d[(i - 1) * width + j - 1] + cost);
-            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
-                best = best.min(d[(i - 2) * width + j - 2] + 1);
-            }
-            d[i * width + j] = best;
-        }
-    }
-    d[a.len() * width + b.len()]
 }
 
 fn check_known<K: AsRef<str>>(

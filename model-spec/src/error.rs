@@ -5,20 +5,7 @@
 
 use crate::origin::Origin;
 
-fn hint(suggestions: &[String]) -> String {
-    if suggestions.is_empty() {
-        String::new()
-    } else {
-        format!(
-            "; did you mean {}?",
-            suggestions
-                .iter()
-                .map(|s| format!("`{s}`"))
-                .collect::<Vec<_>>()
-                .join(" or ")
-        )
-    }
-}
+use crate::suggest::did_you_mean as hint;
 
 /// A mistake in a spec, found while validating or deriving it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

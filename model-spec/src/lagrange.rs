@@ -15,8 +15,8 @@ use std::collections::HashMap;
 use crate::error::SpecError;
 use crate::expr::{Coef, Expr, Sym};
 use crate::network;
-use crate::runtime::suggest;
 use crate::spec::{BinOp, ElementKind, Func, Initial, Origin, Spec, SpecExpr};
+use crate::suggest::suggest;
 
 /// A resolved parameter (base or derived).
 #[derive(Clone, Debug)]

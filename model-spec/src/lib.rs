@@ -23,7 +23,7 @@
 //! [`singular`] (changes of coordinates for singular mass and damping matrices), [`reduce`]
 //! (first-order form), [`sensitivity`] (derivatives of the state matrix by a parameter),
 //! [`cse`] (shared evaluation of many expressions, for code generation), [`runtime`] (types
-//! generated code uses).
+//! generated code uses), [`suggest`] (the nearest known names for a mistyped one).
 #![warn(missing_docs)]
 
 pub mod cse;
@@ -40,6 +40,7 @@ pub mod series_parallel;
 pub mod singular;
 pub mod spec;
 pub mod spec_expr;
+pub mod suggest;
 
 pub use error::SpecError;
 pub use reduce::{Reduced, derive};

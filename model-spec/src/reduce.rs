@@ -48,9 +48,9 @@ use std::collections::BTreeSet;
 use crate::error::SpecError;
 use crate::expr::{Expr, Sym};
 use crate::lagrange::{CoordKind, System};
-use crate::runtime::suggest;
 use crate::singular::{CoordChange, GenericPoint, find_change, transform};
 use crate::spec::Origin;
+use crate::suggest::suggest;
 
 /// The largest block of the mass matrix inverted symbolically.
 pub const SYMBOLIC_BLOCK_MAX: usize = 3;
