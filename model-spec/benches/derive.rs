@@ -10,12 +10,12 @@ use model_spec::network::Device;
 use model_spec::series_parallel::{Net, enumerate};
 use model_spec::spec::{Spec, ex};
 
-#[path = "../tests/common/mod.rs"]
-mod common;
+#[path = "../tests/fokker_layouts/mod.rs"]
+mod fokker_layouts;
 
 fn spec_of(net: &Net) -> Spec {
     let names = net.parameter_names();
-    common::fokker(Some((&net.device(), &names)))
+    fokker_layouts::fokker_device(Some((&net.device(), &names)))
 }
 
 fn bench(c: &mut Criterion) {
@@ -42,7 +42,7 @@ fn bench(c: &mut Criterion) {
 
     let default_device = Device::Parallel(vec![Device::Spring(ex("k1")), Device::Damper(ex("c1"))]);
     let names = ["k1".to_string(), "c1".to_string()];
-    let default_spec = common::fokker(Some((&default_device, &names)));
+    let default_spec = fokker_layouts::fokker_device(Some((&default_device, &names)));
 
     let mut g = c.benchmark_group("derive");
     g.bench_function("fokker_default_device", |b| {

@@ -8,9 +8,9 @@
 //! c s, inerter b s²; parallel adds, series adds reciprocals) in series with k_ψ gives
 //! K_c = k_ψ K / (k_ψ + K), and the closed loop is ψ/M_z = G / (1 + G K_c).
 
-mod common;
+mod fokker_layouts;
 
-use common::{GEAR, device_value, fokker};
+use fokker_layouts::{GEAR, device_value, fokker_device};
 use model_spec::expr::Sym;
 use model_spec::lagrange::CoordKind;
 use model_spec::reduce::Reduced;
@@ -277,7 +277,7 @@ fn mcmillan_degree(net: &Net) -> usize {
 fn every_network_up_to_5_elements_derives_minimally_and_matches_the_impedance_reference() {
     let base_gear: Vec<f64> = GEAR.iter().map(|(_, v)| *v).collect();
     let mz = GEAR.iter().position(|(n, _)| *n == "Mz").unwrap();
-    let bare = model_spec::derive(&fokker(None)).unwrap();
+    let bare = model_spec::derive(&fokker_device(None)).unwrap();
     assert_eq!(bare.states.len(), 7);
     assert!(bare.changes.is_empty());
     let (a0, b0) = state_space(&bare, &base_gear, mz);
@@ -297,7 +297,7 @@ fn every_network_up_to_5_elements_derives_minimally_and_matches_the_impedance_re
     for nets in enumerate(5) {
         for net in &nets {
             let names = net.parameter_names();
-            let spec = fokker(Some((&net.device(), &names)));
+            let spec = fokker_device(Some((&net.device(), &names)));
             let red =
                 model_spec::derive(&spec).unwrap_or_else(|e| panic!("{}: {e}", net.device_text()));
             derived += 1;

@@ -1,7 +1,7 @@
 //! Singular mass and damping matrices from devices: the change of coordinates, its labels,
 //! and extreme magnitudes.
 
-mod common;
+mod fokker_layouts;
 
 use model_spec::network::Device;
 use model_spec::spec::ex;
@@ -25,7 +25,7 @@ fn the_issue_example_derives_with_ten_states() {
         Device::Damper(ex("c1")),
     ]);
     let names: Vec<String> = ["k1", "b1", "c1"].map(String::from).to_vec();
-    let red = model_spec::derive(&common::fokker(Some((&dev, &names)))).unwrap();
+    let red = model_spec::derive(&fokker_layouts::fokker_device(Some((&dev, &names)))).unwrap();
     assert_eq!(red.states.len(), 10, "{:?}", red.state_names());
     assert_eq!(red.changes.len(), 1);
     assert_eq!(red.system.coords[red.changes[0].pivot].name, "eps");
@@ -35,14 +35,15 @@ fn the_issue_example_derives_with_ten_states() {
 #[test]
 fn extreme_magnitudes_give_the_same_structure() {
     let (dev, names) = inerter_damper();
-    let moderate = model_spec::derive(&common::fokker(Some((&dev, &names)))).unwrap();
+    let moderate =
+        model_spec::derive(&fokker_layouts::fokker_device(Some((&dev, &names)))).unwrap();
     for (b, c) in [
         (1e300, 1e-300),
         (1e-300, 1e300),
         (1e300, 1e300),
         (1e-300, 1e-300),
     ] {
-        let mut spec = common::fokker(Some((&dev, &names)));
+        let mut spec = fokker_layouts::fokker_device(Some((&dev, &names)));
         for p in spec.params.iter_mut() {
             match p.name.as_str() {
                 "b1" => p.default = b,

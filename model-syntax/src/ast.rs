@@ -551,7 +551,7 @@ fn parse_element(input: ParseStream, cx: &mut Cx) -> syn::Result<Element> {
             ElementKind::Network(Network { from, to, device })
         }
         _ => {
-            let near = model_spec::runtime::suggest(&k, ELEMENTS.iter().copied());
+            let near = model_spec::suggest::suggest(&k, ELEMENTS.iter().copied());
             let hint = match near.first() {
                 Some(n) => format!("; did you mean `{n}`?"),
                 None => format!("; expected one of {}", ELEMENTS.join(", ")),
@@ -590,6 +590,24 @@ fn parse_terminal(input: ParseStream, cx: &mut Cx) -> syn::Result<Terminal> {
         return Ok(Terminal::Ground);
     }
     Ok(Terminal::Expr(parse_expr(input, cx)?))
+}
+
+/// Parses a device expression on its own: exactly the grammar that follows
+/// `network A to B:` in a spec (the tokens of the whole input, with no `;`). Returns the
+/// device and the span of every item its origins number.
+pub fn parse_device_tokens(tokens: TokenStream) -> syn::Result<(Device, Vec<Span>)> {
+    let mut cx = Cx { spans: Vec::new() };
+    let device = (|input: ParseStream| {
+        let d = parse_parallel(input, &mut cx)?;
+        if !input.is_empty() {
+            return Err(input.error(
+                "unexpected token after the device; join devices with `+` (series) or `|` (parallel)",
+            ));
+        }
+        Ok(d)
+    })
+    .parse2(tokens)?;
+    Ok((device, cx.spans))
 }
 
 /// `parallel := series ('|' series)*`, `series := item ('+' item)*`,
@@ -638,9 +656,15 @@ fn parse_device(input: ParseStream, cx: &mut Cx) -> syn::Result<Device> {
     })?;
     let k = key.to_string();
     if !matches!(k.as_str(), "spring" | "damper" | "inerter" | "node") {
+        let near = model_spec::suggest::suggest(&k, ["spring", "damper", "inerter", "node"]);
+        let hint = if near.is_empty() {
+            "; expected `spring`, `damper`, `inerter` or `node`".to_string()
+        } else {
+            model_spec::suggest::did_you_mean(&near)
+        };
         return Err(syn::Error::new(
             key.span(),
-            format!("unknown device `{k}`; expected `spring`, `damper`, `inerter` or `node`"),
+            format!("unknown device `{k}`{hint}"),
         ));
     }
     parenthesized!(content in input);

@@ -64,6 +64,23 @@ pub enum Diagnostic {
         /// What is wrong.
         cause: Cause,
     },
+    /// A mistake in a device expression given on its own (e.g. on a command line), at a
+    /// column of that expression.
+    #[error("device expression, {}: {cause}", column_of(location))]
+    Device {
+        /// Where the offending token starts within the expression.
+        location: Location,
+        /// What is wrong.
+        cause: Cause,
+    },
+}
+
+fn column_of(at: &Location) -> String {
+    match at.line {
+        0 => "at the end".to_string(),
+        1 => format!("column {}", at.column),
+        line => format!("line {line}, column {}", at.column),
+    }
 }
 
 fn position(file: &str, at: &Location) -> String {
@@ -79,7 +96,9 @@ impl Diagnostic {
     pub fn location(&self) -> Option<Location> {
         match self {
             Diagnostic::Io { .. } => None,
-            Diagnostic::Spec { location, .. } => Some(*location),
+            Diagnostic::Spec { location, .. } | Diagnostic::Device { location, .. } => {
+                Some(*location)
+            }
         }
     }
 
@@ -87,7 +106,7 @@ impl Diagnostic {
     pub fn message(&self) -> String {
         match self {
             Diagnostic::Io { source, .. } => format!("cannot read the spec: {source}"),
-            Diagnostic::Spec { cause, .. } => cause.to_string(),
+            Diagnostic::Spec { cause, .. } | Diagnostic::Device { cause, .. } => cause.to_string(),
         }
     }
 
@@ -95,6 +114,10 @@ impl Diagnostic {
     pub fn spec_error(&self) -> Option<&SpecError> {
         match self {
             Diagnostic::Spec {
+                cause: Cause::Spec(e),
+                ..
+            }
+            | Diagnostic::Device {
                 cause: Cause::Spec(e),
                 ..
             } => Some(e),

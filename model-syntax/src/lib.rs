@@ -20,15 +20,19 @@
 //! Layout (after thiserror's, data flowing one way): [`ast`] parses tokens into a
 //! `model_spec::Spec` with the span of every item its origins number, [`valid`] checks and
 //! derives it, [`text`] reads spec text (tokenised by proc-macro2 with `span-locations`, which
-//! gives every token its line and column), [`diagnostic`] renders located errors. The
+//! gives every token its line and column), [`device`] reads a device expression on its own
+//! (the network grammar after `network A to B:`, e.g. a command line's `--device`),
+//! [`diagnostic`] renders located errors. The
 //! macro's code generation lives in `model-macros`.
 #![warn(missing_docs)]
 
 pub mod ast;
+pub mod device;
 pub mod diagnostic;
 pub mod text;
 pub mod valid;
 
 pub use ast::{Model, parse};
+pub use device::{ParsedDevice, parse_device};
 pub use diagnostic::{Cause, Diagnostic, Location};
 pub use text::{ParsedSpec, derive_file, load_file, parse_named, parse_spec};

@@ -70,6 +70,18 @@ pub fn derive_file(path: &Path) -> Result<(ParsedSpec, Reduced), Diagnostic> {
 }
 
 fn check_nesting(tokens: &TokenStream, file: &str) -> Result<(), Diagnostic> {
+    match too_deep(tokens) {
+        None => Ok(()),
+        Some(open) => Err(Diagnostic::Spec {
+            file: file.to_string(),
+            location: Location::of(open),
+            cause: Cause::Syntax(format!("brackets nest deeper than {MAX_NESTING} levels")),
+        }),
+    }
+}
+
+/// The opening bracket of the first group nested deeper than [`MAX_NESTING`], if any.
+pub(crate) fn too_deep(tokens: &TokenStream) -> Option<proc_macro2::Span> {
     // Iterative, so that the check itself cannot overflow the stack.
     let mut stack: Vec<(proc_macro2::token_stream::IntoIter, usize)> =
         vec![(tokens.clone().into_iter(), 0)];
@@ -78,15 +90,11 @@ fn check_nesting(tokens: &TokenStream, file: &str) -> Result<(), Diagnostic> {
         stack.push((it, depth));
         let TokenTree::Group(g) = t else { continue };
         if depth >= MAX_NESTING {
-            return Err(Diagnostic::Spec {
-                file: file.to_string(),
-                location: Location::of(g.span_open()),
-                cause: Cause::Syntax(format!("brackets nest deeper than {MAX_NESTING} levels")),
-            });
+            return Some(g.span_open());
         }
         stack.push((g.stream().into_iter(), depth + 1));
     }
-    Ok(())
+    None
 }
 
 impl ParsedSpec {
