@@ -17,9 +17,10 @@
 //! - `scaling_rhs`: the generated `rhs` at a seeded random state.
 //!
 //! The generated models come from `model!` invocations that the root `build.rs` writes into
-//! `OUT_DIR`; the same specs are built here with model-spec's run-time API, and before timing
-//! every generated model is checked against its run-time twin (identical derivation text,
-//! same state matrix at the defaults). Code size is the token count of each expansion, read
+//! `OUT_DIR`; the same specs are built here at run time (the chain with model-spec's API, the
+//! gear from the product's one gear spec text with a device slot), and before timing every
+//! generated model is checked against its run-time twin (identical derivation text, same
+//! state matrix at the defaults). Code size is the token count of each expansion, read
 //! back from the `SHIMMY_MODEL_DUMP` files `build.rs` arranges for.
 //!
 //! After a full run (`cargo bench --bench scaling`) the medians, the fitted growth exponents
@@ -30,8 +31,7 @@
 
 use criterion::measurement::WallTime;
 use criterion::{BenchmarkGroup, BenchmarkId, Criterion};
-use model_spec::network::{Device, Network, Terminal};
-use model_spec::spec::{ElementKind, Origin, Spec, Tyre, ex};
+use model_spec::spec::{ElementKind, Spec, ex};
 use nalgebra::SVector;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -94,113 +94,24 @@ fn chain_spec(n: usize) -> Spec {
     s
 }
 
-/// The gear spec of `build.rs` (Fokker 100, M device stages), built at run time.
+/// The gear spec of `build.rs` (Fokker 100, M device stages), from the product's one gear
+/// spec text with a device slot (`shimmy::gear::runtime::fokker_spec_with`).
 fn gear_spec(m: usize) -> Spec {
-    const GEAR: [(&str, f64); 23] = [
-        ("I_psi_tot", 72.2315939306741),
-        ("m1", 578.9498055237244),
-        ("e", 0.02874251606728535),
-        ("s", 0.6428572012080882),
-        ("f_a", 1.0),
-        ("f_a1", 1.4591492732145386),
-        ("I_phi", 47.00753974592669),
-        ("m_f", 312.0948735740018),
-        ("I_yb", 11.139723950199873),
-        ("r", 0.4352122184211337),
-        ("C_Fa", 2201717.222391141),
-        ("C_Ma", 11034.458005578434),
-        ("sigma", 0.3732179389176278),
-        ("a", 0.15774941111723714),
-        ("F_z0", 80044.53702872769),
-        ("c_psi", 1.06e3),
-        ("c_phi", 540.0),
-        ("k_v", 8.64e5),
-        ("k_psi", 6.45e5),
-        ("k_phi", 2.15e6),
-        ("tau1", 72.0),
-        ("zeta_n", 0.05),
-        ("V", 50.0),
-    ];
-    let mut s = Spec::new(&format!("Gear{m}"));
-    for (p, v) in GEAR {
-        s.param(p, v);
-    }
     let f = m as f64;
+    let mut params = String::new();
+    let mut device = Vec::new();
     for i in 1..=m {
-        s.param(&format!("k{i}"), 2.90e6 * f);
-        s.param(&format!("c{i}"), 1.50e4 * f);
-        s.param(&format!("b{i}"), 318.71 * f);
+        // As build.rs writes them: `{:?}` reads back as the same f64.
+        params.push_str(&format!(
+            "k{i} = {:?}, c{i} = {:?}, b{i} = {:?} positive,\n",
+            2.90e6 * f,
+            1.50e4 * f,
+            318.71 * f
+        ));
+        device.push(format!("(spring(k{i}) | damper(c{i}) | inerter(b{i}))"));
     }
-    s.derived("Omega", "V / r").expect("literal text");
-    s.coords(&["psi", "eta", "phi"]);
-    s.add(ElementKind::Mass {
-        m: ex("I_psi_tot"),
-        on: ex("psi"),
-    });
-    s.add(ElementKind::Coupling {
-        m: ex("m1 * e * f_a"),
-        a: ex("psi"),
-        b: ex("eta"),
-    });
-    s.add(ElementKind::Mass {
-        m: ex("I_phi"),
-        on: ex("phi + f_a1 * eta"),
-    });
-    s.add(ElementKind::Modal {
-        coord: "eta".into(),
-        coord_origin: Origin(0),
-        mass: ex("m_f"),
-        omega: ex("tau1"),
-        zeta: ex("zeta_n"),
-    });
-    s.add(ElementKind::Spring {
-        k: ex("k_phi"),
-        on: ex("phi"),
-    });
-    s.add(ElementKind::Spring {
-        k: ex("2 * k_v"),
-        on: ex("s / 2 * (f_a1 * eta + phi)"),
-    });
-    s.add(ElementKind::Damper {
-        c: ex("c_psi"),
-        on: ex("psi"),
-    });
-    s.add(ElementKind::Damper {
-        c: ex("c_phi"),
-        on: ex("phi"),
-    });
-    s.add(ElementKind::Gyroscopic {
-        g: ex("2 * I_yb * Omega"),
-        a: ex("psi"),
-        w: ex("f_a1 * eta + phi"),
-    });
-    s.add(ElementKind::Tyre(Tyre {
-        state: "alpha".into(),
-        count: Some(ex("2")),
-        relaxation: Some(ex("sigma")),
-        speed: Some(ex("V")),
-        half_contact: Some(ex("a")),
-        lateral: Some((ex("C_Fa"), ex("(f_a + r * f_a1) * eta + r * phi + e * psi"))),
-        aligning: Some((ex("C_Ma"), ex("psi"))),
-    }));
-    let mut series = vec![
-        Device::Spring(ex("k_psi")),
-        Device::Node("eps".into(), Origin(0)),
-    ];
-    for i in 1..=m {
-        series.push(Device::Parallel(vec![
-            Device::Spring(ex(&format!("k{i}"))),
-            Device::Damper(ex(&format!("c{i}"))),
-            Device::Inerter(ex(&format!("b{i}"))),
-        ]));
-    }
-    s.add(ElementKind::Network(Network {
-        from: Terminal::Expr(ex("psi")),
-        to: Terminal::Ground,
-        device: Device::Series(series),
-    }));
-    s.initial("alpha", 0.1);
-    s
+    shimmy::gear::runtime::fokker_spec_with(&format!("Gear{m}"), &params, &device.join(" + "))
+        .expect("the gear spec text parses")
 }
 
 /// The run-time derivation of `spec`, its default parameters and its state matrix there.

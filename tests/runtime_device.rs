@@ -66,6 +66,59 @@ fn s1_and_s2_expressions_match_the_compiled_layouts() {
     );
 }
 
+/// model-spec's tests build the gear with its own copy (`model-spec/tests/fokker_layouts`,
+/// they cannot use this crate); this keeps that copy and the product's spec text equal.
+#[path = "../model-spec/tests/fokker_layouts/mod.rs"]
+mod fokker_layouts;
+
+#[test]
+fn the_model_spec_test_copy_of_the_gear_equals_the_product_spec() {
+    for (inerter, expr) in [(false, S1), (true, S2)] {
+        let product = RuntimeGear::new(expr).unwrap();
+        let copy = model_spec::derive(&fokker_layouts::fokker(inerter)).unwrap();
+        assert_eq!(copy.state_names(), product.state_names(), "{expr}");
+        // The copy declares every parameter at 1.0: pass the product's defaults (b = the
+        // paper's S2 inertance where the layout has none).
+        let values: Vec<f64> = fokker_layouts::NAMES
+            .iter()
+            .map(|n| product.get(n).unwrap_or(318.71))
+            .collect();
+        let a = copy.state_matrix_at(&values).unwrap();
+        let b = product.state_matrix().unwrap();
+        let scale = b.amax();
+        for (i, row) in a.iter().enumerate() {
+            for (j, x) in row.iter().enumerate() {
+                // Same elements, same symbolic pipeline: equal to rounding (see the top).
+                assert!(
+                    (x - b[(i, j)]).abs() <= 1e-12 * scale,
+                    "{expr}: A[{i},{j}] copy {x} vs product {}",
+                    b[(i, j)]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_product_spec_has_the_compiled_defaults_and_domains() {
+    // Names, defaults and declared domains (positive / nonnegative / any) of the gear spec
+    // text equal the compiled S1 layout's, probed through `set` with 0 and a negative value.
+    let runtime = RuntimeGear::new(S1).unwrap();
+    let compiled = Compiled::<Fokker100S1>::new().unwrap();
+    assert_eq!(runtime.param_names(), compiled.param_names());
+    for name in compiled.param_names() {
+        assert_eq!(runtime.get(&name), compiled.get(&name), "{name}");
+        for probe in [0.0, -1.0, 1e-3] {
+            let (mut r, mut c) = (runtime.clone(), compiled.boxed_clone());
+            assert_eq!(
+                r.set(&name, probe).is_ok(),
+                c.set(&name, probe).is_ok(),
+                "{name} = {probe}"
+            );
+        }
+    }
+}
+
 #[test]
 fn s2_expression_matches_the_hand_written_equations() {
     let p = GearParams {

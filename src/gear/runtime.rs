@@ -1,40 +1,54 @@
 //! The built-in Fokker 100 gear with any device, derived at run time.
 //!
-//! [`fokker_spec`] writes the same spec as `model!` compiles in [`crate::gear::compiled`]
-//! (docs/model.md, equations 6–10), with the device expression between the ε node and the
-//! ground: `network psi to ground: spring(k_psi) + node(eps) + (DEVICE)`. The gear's
-//! parameters and defaults are the compiled S1 model's (one source of truth); the device's
-//! parameters are the names in the expression, with defaults by the first element that uses
-//! them (see [`device_default`]).
+//! The gear lives once, as the spec file `src/gear/fokker100-device.shimmy`: the lines of the
+//! compiled specs of [`crate::gear::compiled`] (docs/model.md, equations 6–10) with three slots,
+//! the model's name, the device's parameter declarations and the device between the ε node and
+//! the ground: `network psi to ground: spring(k_psi) + node(eps) + (DEVICE)`.
+//! [`fokker_spec_text`] fills them and [`fokker_spec_with`] parses the result with the one spec
+//! parser (`model_syntax`); [`fokker_spec`] declares a device expression's parameters with
+//! defaults by the first element that uses them (see [`device_default`]).
 //!
 //! [`RuntimeGear`] derives the spec once (`model_spec::derive`: Lagrange's equations and the
 //! first-order form, symbolic) and evaluates A(p) by interpreting the linear form; callers
 //! fetch A once per parameter set and run the solver's static-size code on it.
 
 use crate::gear::compiled::Fokker100S1Params;
-use crate::gear::device::{self, DeviceExpr, DeviceSyntaxError};
 use crate::gear::model::{GearModel, ModelError, unknown_param};
-use model_spec::network::{Device, Network, Terminal};
-use model_spec::runtime::check_value;
-use model_spec::spec::{ElementKind, Origin, Spec, SpecExpr, Tyre};
+use model_spec::network::Device;
+use model_spec::runtime::{Bound, check_bounded};
+use model_spec::spec::Spec;
 use model_spec::{Reduced, SpecError};
+use model_syntax::{Diagnostic, ParsedDevice};
 use std::rc::Rc;
 
-/// The gear's own parameters that must be strictly positive (as in the compiled specs).
-const POSITIVE: [&str; 7] = ["I_psi_tot", "I_phi", "m_f", "r", "sigma", "F_z0", "V"];
+/// The gear's spec text with its slots (see the module docs).
+pub const FOKKER100_TEMPLATE: &str = include_str!("fokker100-device.shimmy");
 
 /// The device parameters of the compiled S1 layout: not gear parameters.
 const COMPILED_DEVICE: [&str; 2] = ["k", "c"];
 
+/// Names a device expression may not use as parameters: the gear's coordinates and states,
+/// the ε node, time and the derived wheel spin rate.
+const RESERVED: [&str; 7] = ["psi", "eta", "phi", "alpha", "eps", "t", "Omega"];
+
 /// Why a run-time gear could not be made.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 pub enum RuntimeGearError {
-    /// The device expression does not parse.
+    /// The device expression does not parse (the message gives the column).
     #[error(transparent)]
-    Syntax(#[from] DeviceSyntaxError),
+    Syntax(Diagnostic),
     /// The device uses a name that is one of the gear's coordinates or states.
     #[error("device parameter '{0}' is a coordinate or state of the gear, not a parameter")]
     ReservedName(String),
+    /// The gear's spec with this device does not parse (a `node(..)` marker in the wrong
+    /// place, or a name the spec language reserves).
+    #[error("the gear with device '{expression}' does not parse: {source}")]
+    Spec {
+        /// The device expression.
+        expression: String,
+        /// The parser's error, located in the filled-in gear spec.
+        source: Diagnostic,
+    },
     /// The spec does not derive (e.g. a singular mass matrix).
     #[error("the gear with device '{expression}' does not derive: {source}")]
     Derive {
@@ -62,6 +76,16 @@ pub fn device_default(kind: &Device) -> f64 {
     }
 }
 
+/// The declared domain of a device parameter first used by an element of kind `kind`: a
+/// spring's stiffness is `nonnegative` (a passive device; 0 removes the spring), a damper's
+/// and an inerter's are `positive` (0 can leave a node without damping or inertia).
+pub fn device_bound(kind: &Device) -> Bound {
+    match kind {
+        Device::Spring(_) => Bound::NonNegative,
+        _ => Bound::Positive,
+    }
+}
+
 /// Each parameter of `d` with the element kind that first uses it (depth-first).
 fn element_of_params(d: &Device, names: &[String], out: &mut Vec<(String, Device)>) {
     match d {
@@ -79,6 +103,12 @@ fn element_of_params(d: &Device, names: &[String], out: &mut Vec<(String, Device
     }
 }
 
+fn mentions(e: &model_spec::spec::SpecExpr, name: &str) -> bool {
+    let mut found = false;
+    e.names(&mut |n, _| found |= n == name);
+    found
+}
+
 /// The first element of `d` (depth-first) whose expression names `param`.
 pub fn element_using(d: &Device, param: &str) -> Option<Device> {
     let mut out = Vec::new();
@@ -86,115 +116,55 @@ pub fn element_using(d: &Device, param: &str) -> Option<Device> {
     out.pop().map(|(_, kind)| kind)
 }
 
-fn mentions(e: &SpecExpr, name: &str) -> bool {
-    match e {
-        SpecExpr::Num(_) => false,
-        SpecExpr::Name(n, _) | SpecExpr::Deriv(n, _, _) => n == name,
-        SpecExpr::Neg(a) | SpecExpr::Pow(a, _) | SpecExpr::Call(_, a) => mentions(a, name),
-        SpecExpr::Bin(_, a, b) => mentions(a, name) || mentions(b, name),
-    }
+/// The gear's spec text named `name`, with the parameter entries `device_params` (spec
+/// `params` entries, each ending with `,`, e.g. `k = 1.0e5 nonnegative,`) and the device
+/// expression `device` between ε and the ground.
+pub fn fokker_spec_text(name: &str, device_params: &str, device: &str) -> String {
+    FOKKER100_TEMPLATE
+        .replacen("@NAME@", name, 1)
+        .replacen("@DEVICE_PARAMS@", device_params, 1)
+        .replacen("@DEVICE@", device, 1)
 }
 
-fn ex(text: &str) -> SpecExpr {
-    // The gear's expressions are literals of this module; a typo is a programming error
-    // caught by every test that builds a run-time gear.
-    SpecExpr::parse(text, Origin::default()).unwrap_or(SpecExpr::Num(f64::NAN))
+/// [`fokker_spec_text`] parsed by the spec parser (not yet derived).
+pub fn fokker_spec_with(name: &str, device_params: &str, device: &str) -> Result<Spec, Diagnostic> {
+    let text = fokker_spec_text(name, device_params, device);
+    Ok(model_syntax::parse_named(&text, "fokker100-device.shimmy")?.spec)
 }
 
-/// The Fokker 100 spec with device `device` between ε and the ground. Device parameters that
-/// are not gear parameters are declared with [`device_default`]; dampers' and inerters'
-/// parameters must be positive.
-pub fn fokker_spec(device: &DeviceExpr) -> Result<Spec, RuntimeGearError> {
-    let gear = Fokker100S1Params::default();
-    let mut s = Spec::new("Fokker100");
+/// The Fokker 100 spec with a parsed device between ε and the ground. Device parameters that
+/// are not gear parameters are declared with [`device_default`] and [`device_bound`].
+pub fn fokker_spec(device: &ParsedDevice) -> Result<Spec, RuntimeGearError> {
     let gear_names: Vec<&str> = Fokker100S1Params::PARAM_NAMES
         .iter()
         .copied()
         .filter(|n| !COMPILED_DEVICE.contains(n))
         .collect();
-    for &name in &gear_names {
-        let p = s.param(name, gear.get(name).unwrap_or(f64::NAN));
-        p.positive = POSITIVE.contains(&name);
-    }
     let mut kinds = Vec::new();
     element_of_params(&device.device, &device.params, &mut kinds);
+    let mut decls = String::new();
     for (name, kind) in kinds {
-        if ["psi", "eta", "phi", "alpha", "eps", "t", "Omega"].contains(&name.as_str()) {
+        if RESERVED.contains(&name.as_str()) {
             return Err(RuntimeGearError::ReservedName(name));
         }
         if gear_names.contains(&name.as_str()) {
             continue;
         }
-        let p = s.param(&name, device_default(&kind));
-        p.positive = !matches!(kind, Device::Spring(_));
+        let bound = match device_bound(&kind) {
+            Bound::Positive => "positive",
+            Bound::NonNegative => "nonnegative",
+            Bound::Any => "",
+        };
+        // `{:?}` writes the shortest text that reads back as the same f64.
+        decls.push_str(&format!(
+            "{name} = {:?} {bound},\n    ",
+            device_default(&kind)
+        ));
     }
-    s.derived("Omega", "V / r")
-        .map_err(|source| RuntimeGearError::Derive {
-            expression: device.text.clone(),
-            source,
-        })?;
-    s.coords(&["psi", "eta", "phi"]);
-    s.add(ElementKind::Mass {
-        m: ex("I_psi_tot"),
-        on: ex("psi"),
-    });
-    s.add(ElementKind::Coupling {
-        m: ex("m1 * e * f_a"),
-        a: ex("psi"),
-        b: ex("eta"),
-    });
-    s.add(ElementKind::Mass {
-        m: ex("I_phi"),
-        on: ex("phi + f_a1 * eta"),
-    });
-    s.add(ElementKind::Modal {
-        coord: "eta".into(),
-        coord_origin: Origin(0),
-        mass: ex("m_f"),
-        omega: ex("tau1"),
-        zeta: ex("zeta_n"),
-    });
-    s.add(ElementKind::Spring {
-        k: ex("k_phi"),
-        on: ex("phi"),
-    });
-    s.add(ElementKind::Spring {
-        k: ex("2 * k_v"),
-        on: ex("s / 2 * (f_a1 * eta + phi)"),
-    });
-    s.add(ElementKind::Damper {
-        c: ex("c_psi"),
-        on: ex("psi"),
-    });
-    s.add(ElementKind::Damper {
-        c: ex("c_phi"),
-        on: ex("phi"),
-    });
-    s.add(ElementKind::Gyroscopic {
-        g: ex("2 * I_yb * Omega"),
-        a: ex("psi"),
-        w: ex("f_a1 * eta + phi"),
-    });
-    s.add(ElementKind::Tyre(Tyre {
-        state: "alpha".into(),
-        count: Some(ex("2")),
-        relaxation: Some(ex("sigma")),
-        speed: Some(ex("V")),
-        half_contact: Some(ex("a")),
-        lateral: Some((ex("C_Fa"), ex("(f_a + r * f_a1) * eta + r * phi + e * psi"))),
-        aligning: Some((ex("C_Ma"), ex("psi"))),
-    }));
-    s.add(ElementKind::Network(Network {
-        from: Terminal::Expr(ex("psi")),
-        to: Terminal::Ground,
-        device: Device::Series(vec![
-            Device::Spring(ex("k_psi")),
-            Device::Node("eps".into(), Origin(0)),
-            device.device.clone(),
-        ]),
-    }));
-    s.initial("alpha", 0.1);
-    Ok(s)
+    fokker_spec_with("Fokker100", &decls, &device.text).map_err(|source| RuntimeGearError::Spec {
+        expression: device.text.clone(),
+        source,
+    })
 }
 
 /// The Fokker 100 gear with a device given at run time.
@@ -204,7 +174,7 @@ pub struct RuntimeGear {
     device_params: Vec<String>,
     reduced: Rc<Reduced>,
     names: Vec<String>,
-    positive: Vec<bool>,
+    bounds: Vec<Bound>,
     values: Vec<f64>,
 }
 
@@ -212,7 +182,7 @@ impl RuntimeGear {
     /// Parses `expression`, builds the spec and derives it. The defaults must give a state
     /// matrix.
     pub fn new(expression: &str) -> Result<Self, RuntimeGearError> {
-        let device = device::parse(expression)?;
+        let device = model_syntax::parse_device(expression).map_err(RuntimeGearError::Syntax)?;
         let spec = fokker_spec(&device)?;
         let reduced = model_spec::derive(&spec).map_err(|source| RuntimeGearError::Derive {
             expression: expression.to_string(),
@@ -222,11 +192,17 @@ impl RuntimeGear {
             return Err(RuntimeGearError::NotLinear(expression.to_string()));
         }
         let base = &reduced.system.params[..reduced.system.n_base];
+        let bound_of = |name: &str| {
+            spec.params
+                .iter()
+                .find(|p| p.name == name)
+                .map_or(Bound::Any, |p| p.bound())
+        };
         let gear = RuntimeGear {
             expression: expression.to_string(),
             device_params: device.params.clone(),
             names: base.iter().map(|p| p.name.clone()).collect(),
-            positive: base.iter().map(|p| p.positive).collect(),
+            bounds: base.iter().map(|p| bound_of(&p.name)).collect(),
             values: reduced.system.defaults(),
             reduced: Rc::new(reduced),
         };
@@ -265,7 +241,7 @@ impl GearModel for RuntimeGear {
         let Some(i) = self.names.iter().position(|n| n == name) else {
             return Err(unknown_param(self, name));
         };
-        check_value(name, value, self.positive[i])?;
+        check_bounded(name, value, self.bounds[i])?;
         self.values[i] = value;
         Ok(())
     }
