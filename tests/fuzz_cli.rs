@@ -1,4 +1,5 @@
-//! Fuzz test of the `shimmy` binary: hostile `--set` values, parameter files and option values.
+//! Fuzz test of the `shimmy` binary: hostile `--set` values, parameter files, option values,
+//! `--device` expressions and `--spec` files.
 //!
 //! Every case runs the built binary as a subprocess with a 5 s limit. The property, for every
 //! case:
@@ -12,11 +13,13 @@
 //!   unknown name or `b` on a layout without an inerter is refused with exit 2 and, when it is
 //!   the only odd input, the error names the parameter; an extreme magnitude (beyond 1e±100)
 //!   that is refused names the parameter; a `simulate` that exits 0 without `--allow-partial`
-//!   reports status `complete`; an `optimise` that exits 0 is feasible and says so.
+//!   reports status `complete`; an `optimise` that exits 0 is feasible and says so; a device
+//!   expression broken on purpose is refused naming `device expression` (with its column), a
+//!   spec file of random bytes is refused naming the file.
 //!
 //! Seeded: the seed is `SHIMMY_FUZZ_SEED` (a u64; a fixed default otherwise, so CI is
 //! reproducible) and is printed with the failing case, as a shell command line to rerun.
-//! `SHIMMY_FUZZ_CASES` scales the number of cases (default 1.0 = 560 cases).
+//! `SHIMMY_FUZZ_CASES` scales the number of cases (default 1.0 = 740 cases).
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestError, TestRng, TestRunner};
@@ -130,6 +133,22 @@ enum Sub {
         json: bool,
         speed_range: Option<String>,
     },
+    /// `simulate --device EXPR`: an expression drawn from the device grammar (element values
+    /// names or literal magnitudes from 0 to 1e±300), or one broken on purpose.
+    Device {
+        expr: String,
+        /// Broken on purpose: must be refused with the expression's column.
+        malformed: bool,
+        json: bool,
+    },
+    /// `simulate --spec FILE` with the file's bytes: random bytes, or the shipped spec file
+    /// with random edits.
+    SpecFile {
+        bytes: Vec<u8>,
+        /// Random bytes: must be refused, naming the file.
+        random: bool,
+        json: bool,
+    },
 }
 
 /// A parameter file: its extension and its bytes.
@@ -199,6 +218,7 @@ impl Case {
             Sub::Simulate { layout, .. }
             | Sub::Optimise { layout, .. }
             | Sub::Stability { layout, .. } => *layout,
+            Sub::Device { .. } | Sub::SpecFile { .. } => Layout::Default,
         }
     }
 
@@ -220,6 +240,8 @@ impl Case {
                 ..
             } => *layout != Layout::Default && t_settle_max.is_none() && second_peak.is_none(),
             Sub::Stability { speed_range, .. } => speed_range.is_none(),
+            Sub::Device { malformed, .. } => !malformed,
+            Sub::SpecFile { .. } => false,
         };
         plain_sub && self.band_ref.is_none() && self.file.is_none() && !self.repeated_name()
     }
@@ -228,6 +250,22 @@ impl Case {
         let mut a: Vec<String> = Vec::new();
         let s = |x: &str| x.to_string();
         match &self.sub {
+            Sub::Device { expr, json, .. } => {
+                a.extend([s("simulate"), format!("--device={expr}")]);
+                if *json {
+                    a.push(s("--json"));
+                }
+            }
+            Sub::SpecFile { json, .. } => {
+                a.push(s("simulate"));
+                if let Some(path) = file {
+                    a.extend([s("--spec"), path.display().to_string()]);
+                }
+                if *json {
+                    a.push(s("--json"));
+                }
+                return a;
+            }
             Sub::Simulate {
                 layout,
                 method,
@@ -460,6 +498,136 @@ fn options_case() -> impl Strategy<Value = Case> {
     })
 }
 
+/// An element value: a parameter name (its default) or a literal magnitude from 0 to 1e±300.
+fn element_value(k: usize) -> impl Strategy<Value = String> {
+    prop_oneof![
+        3 => Just(format!("x{k}")),
+        2 => (1.0f64..10.0, -6i32..7).prop_map(|(m, e)| format!("{m:.3}e{e}")),
+        1 => (1.0f64..10.0, prop_oneof![-308i32..-100, 100i32..308]).prop_map(|(m, e)| format!("{m:.3}e{e}")),
+        1 => Just("0".to_string()),
+    ]
+}
+
+/// A device of up to `depth` levels of series (`+`) and parallel (`|`) combinations.
+fn device_expr() -> impl Strategy<Value = String> {
+    let leaf = (
+        prop::sample::select(vec!["spring", "damper", "inerter"]),
+        0usize..1000,
+    )
+        .prop_flat_map(|(kind, k)| {
+            element_value(k).prop_map(move |v| {
+                // Names as the project writes them (k, c, b and a number), so that a name's
+                // default is its kind's.
+                let prefix = match kind {
+                    "spring" => "k",
+                    "damper" => "c",
+                    _ => "b",
+                };
+                let v = match v.strip_prefix('x') {
+                    Some(k) => format!("{prefix}{k}"),
+                    None => v,
+                };
+                format!("{kind}({v})")
+            })
+        });
+    leaf.prop_recursive(3, 8, 3, |inner| {
+        (prop::collection::vec(inner, 2..=3), any::<bool>()).prop_map(|(items, series)| {
+            format!("({})", items.join(if series { " + " } else { " | " }))
+        })
+    })
+}
+
+/// Breaks a well-formed device expression: an unknown element, a dangling operator, an
+/// unclosed or stray bracket, a missing value, two devices without an operator, a stray
+/// character.
+fn broken(expr: String, how: usize, at: usize) -> String {
+    let cut = expr
+        .char_indices()
+        .map(|(i, _)| i)
+        .nth(at % expr.chars().count().max(1))
+        .unwrap_or(0);
+    match how {
+        0 => format!("sprung(1) + {expr}"),
+        8 => format!("{expr} | valve(2)"),
+        1 => format!("{expr} |"),
+        2 => format!("({expr}"),
+        3 => format!("{expr})"),
+        4 => expr.replacen("(", "()", 1),
+        5 => format!("{expr} {expr}"),
+        6 => format!("{}@{}", &expr[..cut], &expr[cut..]),
+        7 => "+".to_string(),
+        9 => format!("{expr} + damper()"),
+        _ => String::new(),
+    }
+}
+
+fn device_case() -> impl Strategy<Value = Case> {
+    (
+        device_expr(),
+        prop::option::weighted(0.3, (0usize..11, any::<usize>())),
+        any::<bool>(),
+    )
+        .prop_map(|(expr, breaking, json)| {
+            let malformed = breaking.is_some();
+            let expr = match breaking {
+                Some((how, at)) => broken(expr, how, at),
+                None => expr,
+            };
+            Case {
+                sub: Sub::Device {
+                    expr,
+                    malformed,
+                    json,
+                },
+                sets: Vec::new(),
+                band_ref: None,
+                file: None,
+            }
+        })
+}
+
+/// The shipped spec file, the seed of the edited spec files.
+const SHIPPED_SPEC: &str = include_str!("../examples/specs/fokker100-s2.shimmy");
+
+fn spec_file_case() -> impl Strategy<Value = Case> {
+    let edit = (0usize..4, any::<usize>(), any::<u8>(), 0usize..40);
+    let bytes = prop_oneof![
+        1 => prop::collection::vec(any::<u8>(), 0..200).prop_map(|b| (b, true)),
+        3 => prop::collection::vec(edit, 1..4).prop_map(|edits| {
+            let mut b = SHIPPED_SPEC.as_bytes().to_vec();
+            for (how, at, byte, len) in edits {
+                let i = at % (b.len() + 1);
+                match how {
+                    // Overwrite, insert, delete a run, truncate.
+                    0 if i < b.len() => b[i] = byte,
+                    1 => b.insert(i, byte),
+                    2 => {
+                        let end = (i + len).min(b.len());
+                        b.drain(i..end);
+                    }
+                    _ => b.truncate(i.max(b.len() / 2)),
+                }
+            }
+            (b, false)
+        }),
+    ];
+    (bytes, any::<bool>()).prop_map(|((bytes, random), json)| Case {
+        sub: Sub::SpecFile {
+            bytes: bytes.clone(),
+            random,
+            json,
+        },
+        sets: Vec::new(),
+        band_ref: None,
+        // The bytes travel as the case's file, written next to the others.
+        file: Some(ParamFile {
+            ext: "shimmy",
+            bytes,
+            duplicate: false,
+        }),
+    })
+}
+
 struct Outcome {
     code: Option<i32>,
     stdout: String,
@@ -588,6 +756,22 @@ fn check(case: &Case, o: &Outcome) -> Result<(), String> {
                 return Err(format!("the error does not name '{}': {err}", refused[0]));
             }
             // A run refused as partial (a DP5/RK4 run that stopped early) is refused for that.
+            if let Sub::Device {
+                malformed: true, ..
+            } = &case.sub
+                && !err.contains("device expression")
+            {
+                return Err(format!(
+                    "a malformed device is refused without its column: {err}"
+                ));
+            }
+            if let Sub::SpecFile { .. } = &case.sub
+                && !err.contains(".shimmy")
+            {
+                return Err(format!(
+                    "a bad spec file is refused without naming it: {err}"
+                ));
+            }
             let partial = err.contains("--allow-partial");
             if refused.is_empty() && lone(&extreme) && !partial && !err.contains(extreme[0]) {
                 return Err(format!(
@@ -600,6 +784,15 @@ fn check(case: &Case, o: &Outcome) -> Result<(), String> {
         Some(0) => {
             if let Some(name) = refused.first() {
                 return Err(format!("'{name}' should have been refused, but exit 0"));
+            }
+            match &case.sub {
+                Sub::Device {
+                    malformed: true, ..
+                } => return Err("a malformed device expression was accepted".into()),
+                Sub::SpecFile { random: true, .. } => {
+                    return Err("a spec file of random bytes was accepted".into());
+                }
+                _ => {}
             }
             if case.file.as_ref().is_some_and(|f| f.duplicate) {
                 return Err("a file giving a name twice was accepted".into());
@@ -614,7 +807,9 @@ fn check(case: &Case, o: &Outcome) -> Result<(), String> {
             let json = match &case.sub {
                 Sub::Simulate { json, .. }
                 | Sub::Optimise { json, .. }
-                | Sub::Stability { json, .. } => *json,
+                | Sub::Stability { json, .. }
+                | Sub::Device { json, .. }
+                | Sub::SpecFile { json, .. } => *json,
             };
             let value: Option<serde_json::Value> = if json {
                 Some(serde_json::from_str(out).map_err(|e| format!("invalid JSON ({e}): {out}"))?)
@@ -766,4 +961,14 @@ fn fuzz_parameter_files() {
 #[test]
 fn fuzz_option_values() {
     fuzz("option_values", 150, options_case());
+}
+
+#[test]
+fn fuzz_device_expressions() {
+    fuzz("device_expressions", 100, device_case());
+}
+
+#[test]
+fn fuzz_spec_files() {
+    fuzz("spec_files", 80, spec_file_case());
 }
