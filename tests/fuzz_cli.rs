@@ -141,10 +141,9 @@ enum Sub {
         malformed: bool,
         json: bool,
     },
-    /// `simulate --spec FILE` with the file's bytes: random bytes, or the shipped spec file
-    /// with random edits.
+    /// `simulate --spec FILE` (the case's file): random bytes, or the shipped spec file with
+    /// random edits.
     SpecFile {
-        bytes: Vec<u8>,
         /// Random bytes: must be refused, naming the file.
         random: bool,
         json: bool,
@@ -612,11 +611,7 @@ fn spec_file_case() -> impl Strategy<Value = Case> {
         }),
     ];
     (bytes, any::<bool>()).prop_map(|((bytes, random), json)| Case {
-        sub: Sub::SpecFile {
-            bytes: bytes.clone(),
-            random,
-            json,
-        },
+        sub: Sub::SpecFile { random, json },
         sets: Vec::new(),
         band_ref: None,
         // The bytes travel as the case's file, written next to the others.
