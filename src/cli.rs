@@ -29,6 +29,9 @@ pub enum Command {
     Calibrate(CalibrateArgs),
     /// Optimise every spring/damper/inerter network of up to N elements and rank them.
     Search(crate::search::command::SearchArgs),
+    /// Optimise the device for the worst ψ_peak over a speed range, with a damping margin and
+    /// degraded dampers.
+    Robust(crate::robust::command::RobustArgs),
 }
 
 /// A device layout, as named on the command line.

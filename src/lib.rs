@@ -16,6 +16,7 @@ pub mod paper;
 pub mod params_io;
 pub mod report;
 pub mod reproduce;
+pub mod robust;
 pub mod search;
 pub mod spec_commands;
 pub mod study;

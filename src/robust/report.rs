@@ -1,0 +1,192 @@
+//! The robust optimisation's outputs: the table by speed, the JSON document and the figure of
+//! ψ_peak against speed.
+
+use super::RobustError;
+use super::objective::DeviceEvaluation;
+use super::optimise::RobustOptimum;
+use crate::report::svg::{Plot, Series};
+use serde_json::{Value, json};
+use std::io::Write;
+use std::path::Path;
+
+/// A device shown beside the robust optimum.
+#[derive(Debug, Clone)]
+pub struct Compared {
+    /// Its JSON key, e.g. `paper_s2`.
+    pub key: String,
+    /// Its label in the table and figure, e.g. `paper S2`.
+    pub label: String,
+    /// Its device values, by name.
+    pub values: Vec<(String, f64)>,
+    /// Its evaluation under the robust problem's constraints.
+    pub evaluation: DeviceEvaluation,
+}
+
+fn settle(t: Option<f64>) -> String {
+    t.map_or("—".into(), |t| format!("{t:.4}"))
+}
+
+fn device_text(values: &[(String, f64)]) -> String {
+    values
+        .iter()
+        .map(|(n, v)| format!("{n} = {v:.4e}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The table: one row per grid speed, ψ_peak (rad) and t_settle (s) of every device; then
+/// each device's worst case, constraint verdict and values.
+pub fn write_table(
+    out: &mut dyn Write,
+    rows: &[&Compared],
+    design_speed: f64,
+) -> std::io::Result<()> {
+    write!(out, "{:>8}", "V (m/s)")?;
+    for r in rows {
+        write!(out, " | {:^21}", r.label)?;
+    }
+    writeln!(out)?;
+    write!(out, "{:>8}", "")?;
+    for _ in rows {
+        write!(out, " | {:>10} {:>10}", "psi_peak", "t_settle")?;
+    }
+    writeln!(out)?;
+    let n = rows.first().map_or(0, |r| r.evaluation.by_speed.len());
+    for i in 0..n {
+        let v = rows[0].evaluation.by_speed[i].speed;
+        let mark = if v == design_speed { "*" } else { " " };
+        write!(out, "{:>7.2}{mark}", v)?;
+        for r in rows {
+            let p = &r.evaluation.by_speed[i];
+            write!(out, " | {:>10.6} {:>10}", p.psi_peak, settle(p.t_settle))?;
+        }
+        writeln!(out)?;
+    }
+    writeln!(out, "(* design speed; — not settled in the window)")?;
+    for r in rows {
+        let e = &r.evaluation;
+        writeln!(
+            out,
+            "{:<18} worst psi_peak {:.6} rad at {:.2} m/s; {}; {}",
+            r.label,
+            e.worst_psi_peak,
+            e.worst_speed,
+            if e.feasible {
+                "meets the robust constraints".to_string()
+            } else {
+                format!(
+                    "violates the robust constraints (by {:.3e})",
+                    e.max_violation()
+                )
+            },
+            device_text(&r.values)
+        )?;
+    }
+    Ok(())
+}
+
+/// The critical speeds line of a scan: every crossing, or "none in the range".
+pub fn crossings_text(speeds: &[f64]) -> String {
+    if speeds.is_empty() {
+        "none in the range".into()
+    } else {
+        speeds
+            .iter()
+            .map(|v| format!("{v:.4} m/s"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+fn values_json(values: &[(String, f64)]) -> Value {
+    Value::Object(values.iter().map(|(n, v)| (n.clone(), json!(v))).collect())
+}
+
+fn evaluation_json(values: &[(String, f64)], e: &DeviceEvaluation) -> Value {
+    json!({
+        "device": values_json(values),
+        "worst_psi_peak": e.worst_psi_peak,
+        "worst_speed": e.worst_speed,
+        "by_speed": e.by_speed,
+        "design": e.design,
+        "feasible": e.feasible,
+        "constraints": {
+            "design_settle": e.constraints[0],
+            "grid_settle": e.constraints[1],
+            "margin": e.constraints[2],
+            "degraded": if e.constraints[3].is_finite() { json!(e.constraints[3]) } else { Value::Null },
+        },
+        "margin_scan": e.margin_scan,
+        "degraded_scan": e.degraded_scan,
+    })
+}
+
+/// The JSON document (`robust.json` and `--json`): the robust optimum's fields at the top
+/// level, the other devices under `"compared"` by key.
+pub fn document(
+    model: &str,
+    optimum: &RobustOptimum,
+    compared: &[Compared],
+    header: Value,
+) -> Value {
+    let e = &optimum.evaluation;
+    let mut doc = evaluation_json(&optimum.values, e);
+    let map = doc.as_object_mut().expect("an object");
+    map.insert("model".into(), json!(model));
+    map.insert("status".into(), json!(optimum.status));
+    map.insert("critical_speeds".into(), json!(e.margin_scan.crossings));
+    map.insert(
+        "unstable_intervals".into(),
+        json!(e.margin_scan.unstable_intervals),
+    );
+    map.insert("evaluations".into(), json!(optimum.evaluations));
+    map.insert("stages".into(), json!(optimum.stages));
+    map.insert("dp5_check".into(), json!(optimum.dp5));
+    map.insert("settings".into(), header);
+    map.insert(
+        "compared".into(),
+        Value::Object(
+            compared
+                .iter()
+                .map(|c| (c.key.clone(), evaluation_json(&c.values, &c.evaluation)))
+                .collect(),
+        ),
+    );
+    doc
+}
+
+/// Writes `value` as pretty JSON to `path`.
+pub fn write_json(path: &Path, value: &Value) -> Result<(), RobustError> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| io_error(path, e))?;
+    std::fs::write(path, text + "\n").map_err(|e| io_error(path, e))
+}
+
+fn io_error(path: &Path, e: impl std::fmt::Display) -> RobustError {
+    RobustError::Io {
+        path: path.display().to_string(),
+        why: e.to_string(),
+    }
+}
+
+/// The figure: ψ_peak against speed for every device (points that could not be computed are
+/// left out), the design speed marked.
+pub fn write_figure(path: &Path, rows: &[&Compared], design_speed: f64) -> Result<(), RobustError> {
+    let mut plot = Plot::new()
+        .title("Peak torsional angle over the roll-out")
+        .x_label("V (m/s)")
+        .y_label("ψ_peak (rad)")
+        .vline(design_speed, Some("design speed"));
+    for r in rows {
+        let (x, y): (Vec<f64>, Vec<f64>) = r
+            .evaluation
+            .by_speed
+            .iter()
+            .filter(|p| p.psi_peak.is_finite())
+            .map(|p| (p.speed, p.psi_peak))
+            .unzip();
+        if !x.is_empty() {
+            plot.push_series(Series::line_markers(r.label.clone(), x, y));
+        }
+    }
+    plot.write_svg(path).map_err(|e| io_error(path, e))
+}
