@@ -32,6 +32,8 @@ pub enum Command {
     /// Optimise the device for the worst ψ_peak over a speed range, with a damping margin and
     /// degraded dampers.
     Robust(crate::robust::command::RobustArgs),
+    /// Why the inerter helps: modes, their shares of ψ, the device admittance, the energy.
+    Explain(crate::explain::command::ExplainArgs),
 }
 
 /// A device layout, as named on the command line.

@@ -46,6 +46,7 @@ pub fn run(command: Command, out: &mut dyn Write) -> Result<(), CliError> {
         Command::Calibrate(a) => calibrate(&a, out),
         Command::Search(a) => crate::search::command::run(&a, out),
         Command::Robust(a) => crate::robust::command::run(&a, out).map_err(CliError::msg),
+        Command::Explain(a) => crate::explain::command::run(&a, out).map_err(CliError::msg),
     }
 }
 

@@ -8,6 +8,7 @@ pub mod cli;
 pub mod commands;
 pub mod device_opt;
 pub mod experiment;
+pub mod explain;
 pub mod fokker;
 pub mod gear;
 pub mod hand;

@@ -82,6 +82,15 @@ impl Default for RobustSettings {
     }
 }
 
+/// A speed for a message: plain decimals for ordinary magnitudes, else scientific notation.
+fn speed_text(v: f64) -> String {
+    if v == 0.0 || (1e-4..1e7).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 fn bad(option: &'static str, value: impl ToString, why: &str) -> RobustError {
     RobustError::Setting {
         option,
@@ -94,7 +103,7 @@ impl RobustSettings {
     /// Checks every field against its documented range; the error names the option.
     pub fn validate(&self) -> Result<(), RobustError> {
         let (lo, hi) = self.speed_range;
-        let range = format!("{lo}:{hi}");
+        let range = format!("{}:{}", speed_text(lo), speed_text(hi));
         if !(lo.is_finite() && hi.is_finite()) {
             return Err(bad(
                 "--speed-range",

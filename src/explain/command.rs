@@ -1,0 +1,187 @@
+//! `shimmy explain`: the default device, the paper's S1 and S2 optima and the given device,
+//! each taken apart by mode, admittance and energy; explain.md and the figures.
+//!
+//! The calls into the shared CLI option code are all in [`resolve`].
+
+use super::ExplainError;
+use super::admittance::admittance;
+use super::energy::budget;
+use super::modes::breakdown;
+use super::report::{self, Explained};
+use crate::cli::{LayoutArg, ParamArgs};
+use crate::experiment::Experiment;
+use crate::gear::model::GearModel;
+use crate::gear::{self, GearParams, Layout};
+use crate::paper::{self, Case};
+use clap::Args;
+use model_spec::network::Device;
+use std::io::Write;
+use std::path::PathBuf;
+
+/// The device expressions of the layouts.
+pub const S1_EXPRESSION: &str = "spring(k) | damper(c)";
+/// See [`S1_EXPRESSION`].
+pub const S2_EXPRESSION: &str = "spring(k) | damper(c) | inerter(b)";
+
+/// `shimmy explain`.
+#[derive(Debug, Args)]
+pub struct ExplainArgs {
+    /// Also explain this layout's device (at its --set values).
+    #[arg(long, value_enum)]
+    pub layout: Option<LayoutArg>,
+    /// Also explain this device expression (at its --set values). Replaces --layout.
+    #[arg(long, value_name = "EXPR", conflicts_with = "layout")]
+    pub device: Option<String>,
+    /// Parameter options.
+    #[command(flatten)]
+    pub params: ParamArgs,
+    /// Output directory for explain.md and the figures.
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    pub out: PathBuf,
+}
+
+/// One device to explain: its model, its network and its labels.
+pub struct Subject {
+    /// Label in explain.md.
+    pub label: String,
+    /// Short name in figures and file names.
+    pub short: String,
+    /// The model.
+    pub model: Box<dyn GearModel>,
+    /// The device network.
+    pub device: Device,
+    /// The device's parameter names.
+    pub params: Vec<String>,
+}
+
+fn input(e: impl std::fmt::Display) -> ExplainError {
+    ExplainError::Input(e.to_string())
+}
+
+fn network(expr: &str) -> Result<(Device, Vec<String>), ExplainError> {
+    let d = crate::gear::device::parse(expr).map_err(input)?;
+    Ok((d.device, d.params))
+}
+
+/// A layout preset with the paper's device of `case` on gear `gear`.
+pub fn paper_subject(case: Case, gear: &GearParams) -> Result<Subject, ExplainError> {
+    let r = paper::reported(case);
+    let p = GearParams {
+        k: r.k,
+        c: r.c,
+        b: r.b,
+        ..*gear
+    };
+    let (layout, expr, label, short) = match case {
+        Case::S1 => (Layout::S1, S1_EXPRESSION, "S1 (the paper's optimum)", "S1"),
+        Case::S2 => (Layout::S2, S2_EXPRESSION, "S2 (the paper's optimum)", "S2"),
+        _ => (Layout::Default, S1_EXPRESSION, "default damper", "default"),
+    };
+    let (device, params) = network(expr)?;
+    Ok(Subject {
+        label: label.into(),
+        short: short.into(),
+        model: gear::preset(layout, &p)?,
+        device,
+        params,
+    })
+}
+
+/// The subjects of the command line: default, S1, S2, then the given device (the only calls
+/// into the shared option code).
+pub fn resolve(a: &ExplainArgs) -> Result<(Vec<Subject>, Experiment), ExplainError> {
+    let experiment = crate::options::experiment(&a.params).map_err(input)?;
+    let mut given = None;
+    let gear = if let Some(expr) = &a.device {
+        let m = crate::commands::device_model(expr, &a.params).map_err(input)?;
+        let g = crate::experiment::gear_values(&m);
+        let (device, params) = network(expr)?;
+        given = Some(Subject {
+            label: format!("device '{expr}'"),
+            short: "given".into(),
+            model: Box::new(m),
+            device,
+            params,
+        });
+        g
+    } else {
+        let layout = a.layout.map_or(Layout::S2, crate::options::layout);
+        let g = crate::options::gear_params(&a.params, layout).map_err(input)?;
+        if a.layout.is_some() {
+            let expr = if layout.has_inerter() {
+                S2_EXPRESSION
+            } else {
+                S1_EXPRESSION
+            };
+            let (device, params) = network(expr)?;
+            given = Some(Subject {
+                label: format!("{layout} at the given values"),
+                short: "given".into(),
+                model: gear::preset(layout, &g)?,
+                device,
+                params,
+            });
+        }
+        g
+    };
+    let mut subjects = vec![
+        paper_subject(Case::Default, &gear)?,
+        paper_subject(Case::S1, &gear)?,
+        paper_subject(Case::S2, &gear)?,
+    ];
+    subjects.extend(given);
+    Ok((subjects, experiment))
+}
+
+/// Explains one subject.
+pub fn explain(s: &Subject, experiment: &Experiment) -> Result<Explained, ExplainError> {
+    let modes = breakdown(s.model.as_ref(), experiment)?;
+    let value = |n: &str| s.model.get(n);
+    let admittance_of = |f: f64| admittance(&s.device, &value, 2.0 * std::f64::consts::PI * f);
+    let admittance_at_mode = modes
+        .dominant()
+        .map_or(nalgebra::Complex::new(f64::NAN, f64::NAN), |m| {
+            admittance_of(m.frequency_hz)
+        });
+    Ok(Explained {
+        label: s.label.clone(),
+        short: s.short.clone(),
+        values: s
+            .params
+            .iter()
+            .filter_map(|n| s.model.get(n).map(|v| (n.clone(), v)))
+            .collect(),
+        admittance: report::frequencies()
+            .into_iter()
+            .map(admittance_of)
+            .collect(),
+        energy: budget(s.model.as_ref(), &s.device, experiment).map_err(|e| e.to_string()),
+        admittance_at_mode,
+        modes,
+    })
+}
+
+/// Runs `shimmy explain`.
+pub fn run(a: &ExplainArgs, out: &mut dyn Write) -> Result<(), ExplainError> {
+    let (subjects, experiment) = resolve(a)?;
+    std::fs::create_dir_all(&a.out).map_err(|e| ExplainError::Io {
+        path: a.out.display().to_string(),
+        why: e.to_string(),
+    })?;
+    let explained = subjects
+        .iter()
+        .map(|s| explain(s, &experiment))
+        .collect::<Result<Vec<_>, _>>()?;
+    let speed = subjects[0].model.get("V").unwrap_or(f64::NAN);
+    let text = report::markdown(&explained, speed);
+    let path = a.out.join("explain.md");
+    std::fs::write(&path, &text).map_err(|e| ExplainError::Io {
+        path: path.display().to_string(),
+        why: e.to_string(),
+    })?;
+    report::write_figures(&a.out, &explained, experiment.window)?;
+    write!(out, "{text}").map_err(|e| ExplainError::Io {
+        path: "stdout".into(),
+        why: e.to_string(),
+    })
+}
