@@ -235,6 +235,20 @@ pub fn markdown(devices: &[Explained], speed: f64) -> String {
     let find = |short: &str| devices.iter().find(|d| d.short == short);
     if let (Some(s1), Some(s2)) = (find("S1"), find("S2")) {
         let _ = writeln!(s, "## The finding\n\n{}", inerter_sentences(s1, s2));
+        let get = |n: &str| s2.values.iter().find(|(m, _)| m == n).map(|(_, v)| *v);
+        if let (Some(k), Some(b)) = (get("k"), get("b")) {
+            let _ = writeln!(
+                s,
+                "\nS2's spring and inerter cancel at √(k/b)/2π = {:.2} Hz, where the device acts \
+                 as its damper alone; below that frequency it is a spring {:.1} times stiffer \
+                 than S1's.",
+                (k / b).sqrt() / (2.0 * std::f64::consts::PI),
+                s1.values
+                    .iter()
+                    .find(|(m, _)| m == "k")
+                    .map_or(f64::NAN, |(_, k1)| k / k1)
+            );
+        }
         if let (Ok(e1), Ok(e2)) = (&s1.energy, &s2.energy) {
             let _ = writeln!(
                 s,

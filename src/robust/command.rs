@@ -335,6 +335,9 @@ impl Drop for Progress {
     }
 }
 
+/// A compared device: key, label, model, damper parameters.
+type Entry = (String, String, Box<dyn GearModel>, Vec<String>);
+
 /// Runs `shimmy robust`.
 pub fn run(a: &RobustArgs, out: &mut dyn Write) -> Result<(), RobustError> {
     let settings = settings(a)?;
@@ -366,7 +369,7 @@ pub fn run(a: &RobustArgs, out: &mut dyn Write) -> Result<(), RobustError> {
     // The compared devices, each judged by the same constraints (c is their damper).
     progress.message("single-speed optima");
     let c = ["c".to_string()];
-    let mut compared: Vec<(String, String, Box<dyn GearModel>, Vec<String>)> = vec![
+    let mut compared: Vec<Entry> = vec![
         (
             "default".into(),
             "default".into(),
@@ -401,9 +404,8 @@ pub fn run(a: &RobustArgs, out: &mut dyn Write) -> Result<(), RobustError> {
         for (_, _, m, _) in &compared {
             if m.param_names() == r.model.param_names() {
                 seeds.extend(seed_of(m.as_ref()));
-            } else if let Some(mut x) = seed_of_padded(m.as_ref(), &r.vary) {
+            } else if let Some(x) = seed_of_padded(m.as_ref(), &r.vary) {
                 // An S1 device seeds S2 with the smallest inerter.
-                x.truncate(r.vary.len());
                 seeds.push(x);
             }
         }
@@ -473,7 +475,7 @@ pub fn run(a: &RobustArgs, out: &mut dyn Write) -> Result<(), RobustError> {
         why: e.to_string(),
     };
     if a.json {
-        let text = serde_json::to_string_pretty(&doc).map_err(|e| input(e))?;
+        let text = serde_json::to_string_pretty(&doc).map_err(input)?;
         writeln!(out, "{text}").map_err(io)?;
     } else {
         write_summary(out, &r, &optimum, &rows, design, &settings).map_err(io)?;

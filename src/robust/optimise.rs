@@ -369,7 +369,7 @@ pub fn dp5_check(
         };
         let d = ((r.peak - p.psi_peak).abs() / p.psi_peak.max(f64::MIN_POSITIVE)).max(dt);
         let d = if r.is_complete() { d } else { f64::INFINITY };
-        if !(d <= worst.0) {
+        if d.is_nan() || d > worst.0 {
             worst = (d, p.speed);
         }
     }

@@ -55,7 +55,7 @@ pub fn write_table(
     for i in 0..n {
         let v = rows[0].evaluation.by_speed[i].speed;
         let mark = if v == design_speed { "*" } else { " " };
-        write!(out, "{:>7.2}{mark}", v)?;
+        write!(out, "{v:>7.2}{mark}")?;
         for r in rows {
             let p = &r.evaluation.by_speed[i];
             write!(out, " | {:>10.6} {:>10}", p.psi_peak, settle(p.t_settle))?;

@@ -139,14 +139,14 @@ impl RobustSettings {
                 "must be a damping ratio in [0, 1)",
             ));
         }
-        if let Some(d) = self.degraded {
-            if !(d > 0.0 && d <= 1.0) {
-                return Err(bad(
-                    "--degraded",
-                    d,
-                    "must be a factor in (0, 1] on every damper's coefficient",
-                ));
-            }
+        if let Some(d) = self.degraded
+            && !(d > 0.0 && d <= 1.0)
+        {
+            return Err(bad(
+                "--degraded",
+                d,
+                "must be a factor in (0, 1] on every damper's coefficient",
+            ));
         }
         if !(self.t_settle_max.is_finite() && self.t_settle_max > 0.0) {
             return Err(bad(
