@@ -3,7 +3,7 @@
 //!
 //! The calls into the shared CLI option code (`crate::options`, `crate::commands`) and the
 //! single-speed optimiser (`crate::device_opt`) are all in [`resolve`] and
-//! [`single_speed`], so that they can be re-pointed in one place.
+//! `single_speed`, so that they can be re-pointed in one place.
 
 use super::objective::{Context, evaluate};
 use super::optimise::{Bounded, RobustOptimum, RobustStatus, robust_optimise};
