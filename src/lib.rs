@@ -13,8 +13,10 @@
 #![warn(missing_docs)]
 
 pub mod cli;
+pub mod explain;
 pub mod gear;
 pub mod report;
+pub mod robust;
 pub mod search;
 pub mod study;
 

@@ -247,7 +247,6 @@ fn ranking_breaks_near_ties_by_second_peak() {
 /// damper on the gear, as `spring | damper | inerter`, keep their fastest mode a factor of
 /// several below the cap (the margin is what lets the search reach them and their neighbours).
 #[test]
-#[ignore = "fails: with b = 1 kg m^2 added to the default/S1 device the fastest mode is 7.3e3 1/s; S1 and the default must be built without an inerter (open)"]
 fn mode_cap_keeps_the_paper_devices() {
     use shimmy::paper::Case;
     use shimmy::search::mode_cap::{DEFAULT_MAX_MODE_RATE, spectral_radius};
@@ -259,11 +258,18 @@ fn mode_cap_keeps_the_paper_devices() {
         Case::S2Dagger,
     ] {
         let d = shimmy::study::paper_device(case);
-        let mut m = RuntimeGear::new("spring(k) | damper(c) | inerter(b)").unwrap();
+        // S1 and the default have no inerter: their own network, spring ∥ damper.
+        let expr = if d.b > 0.0 {
+            "spring(k) | damper(c) | inerter(b)"
+        } else {
+            "spring(k) | damper(c)"
+        };
+        let mut m = RuntimeGear::new(expr).unwrap();
         m.set("k", d.k).unwrap();
         m.set("c", d.c).unwrap();
-        // S1 and the default have no inerter: the smallest inerter of the search's box.
-        m.set("b", d.b.max(1.0)).unwrap();
+        if d.b > 0.0 {
+            m.set("b", d.b).unwrap();
+        }
         let n = m.state_count();
         let mut a = vec![0.0; n * n];
         m.state_matrix_into(&mut a).unwrap();
@@ -275,22 +281,21 @@ fn mode_cap_keeps_the_paper_devices() {
     }
 }
 
-/// A stiff corner of the box, a spring of 1e8 N m/rad in series with a damper of 1e2 N m s/rad
-/// (relaxation time c/k = 1 µs, a mode at 1e6 1/s), is refused with a message naming the cap,
-/// and the refusal is counted; the same device at moderate values is accepted.
+/// A fast mode is refused with a message naming the cap, and the refusal is counted; the
+/// same device at a moderate value is accepted. A damper c alone between the massless ε node
+/// and the ground relaxes ε against the structural spring k_ψ = 6.45e5 N m/rad at the rate
+/// k_ψ / c (by hand, independent of the code under test): 6.45e4 1/s for c = 10, above the
+/// 1e4 1/s cap; 645 1/s for c = 1e3, below it.
 #[test]
-#[ignore = "fails: S(k,c) at k = 1e8, c = 1e2 is accepted (its fastest mode is below 1e4 1/s in the derived model); the stiff example must be found from the refused points of a search (open)"]
 fn mode_cap_refuses_a_stiff_corner() {
     use shimmy::search::mode_cap::{DEFAULT_MAX_MODE_RATE, ModeCapped};
-    let plain = RuntimeGear::new("spring(k1) + damper(c1)").unwrap();
+    let plain = RuntimeGear::new("damper(c1)").unwrap();
     let mut m = ModeCapped::new(Box::new(plain), DEFAULT_MAX_MODE_RATE);
     let exp = shimmy::experiment::Experiment::default();
-    m.set("k1", 1e8).unwrap();
-    m.set("c1", 1e2).unwrap();
+    m.set("c1", 10.0).unwrap();
     let e = exp.psi_of(&m).unwrap_err().to_string();
     assert!(e.contains("fastest mode") && e.contains("cap"), "{e}");
     assert_eq!(m.refused(), 1);
-    m.set("k1", 1e5).unwrap();
     m.set("c1", 1e3).unwrap();
     let psi = exp.psi_of(&m).unwrap();
     assert!(psi.peak.is_finite() && psi.peak > 0.0);

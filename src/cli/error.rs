@@ -3,7 +3,7 @@
 //! can match on the cause; the variants of its own are the command line's judgements.
 
 use crate::cli::params_io::ParamsError;
-use crate::gear::device::DeviceSyntaxError;
+use crate::gear::device::Diagnostic;
 use crate::gear::model::ModelError;
 use crate::gear::runtime::RuntimeGearError;
 use crate::gear::spec_file::SpecFileError;
@@ -55,7 +55,7 @@ pub enum CliError {
     Device(#[from] RuntimeGearError),
     /// A `--device` expression that does not parse.
     #[error(transparent)]
-    DeviceSyntax(#[from] DeviceSyntaxError),
+    DeviceSyntax(#[from] Diagnostic),
     /// A `--spec` file that cannot be read or derived.
     #[error(transparent)]
     SpecFile(#[from] SpecFileError),
@@ -122,6 +122,12 @@ pub enum CliError {
         /// The constraints, as printed.
         constraints: String,
     },
+    /// A robust optimisation that cannot run, or found nothing feasible.
+    #[error(transparent)]
+    Robust(#[from] crate::robust::error::RobustError),
+    /// An explanation that cannot be made.
+    #[error(transparent)]
+    Explain(#[from] crate::explain::ExplainError),
     /// A failure given as text by a module not yet on typed errors (the structure search).
     #[error("{0}")]
     Other(String),
