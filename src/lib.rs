@@ -13,14 +13,12 @@
 #![warn(missing_docs)]
 
 pub mod cli;
-pub mod explain;
 pub mod gear;
 pub mod report;
-pub mod robust;
 pub mod search;
 pub mod study;
 
 // The modules' former top-level paths, so that code written against them (other branches of
 // the repository) keeps compiling; new code uses the layered paths above.
 pub use cli::{commands, options, params_io, spec_commands};
-pub use study::{calibration, device_opt, experiment, paper};
+pub use study::{calibration, device_opt, experiment, explain, paper, robust};

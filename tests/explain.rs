@@ -3,9 +3,9 @@
 //! closed form, and the command's files and errors.
 
 use nalgebra::{Complex, SVector};
+use shimmy::cli::explain::{S2_EXPRESSION, paper_subject};
 use shimmy::experiment::Experiment;
 use shimmy::explain::admittance::admittance;
-use shimmy::explain::command::{S2_EXPRESSION, paper_subject};
 use shimmy::explain::energy::budget;
 use shimmy::explain::modes::breakdown;
 use shimmy::gear::{Fokker100S1, Fokker100S1Params, Fokker100S2, Fokker100S2Params, GearParams};

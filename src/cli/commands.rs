@@ -47,8 +47,8 @@ pub fn run(command: Command, out: &mut dyn Write) -> Result<(), CliError> {
         Command::Stability(a) => stability(&a, out),
         Command::Calibrate(a) => calibrate(&a, out),
         Command::Search(a) => crate::search::command::run(&a, out),
-        Command::Robust(a) => Ok(crate::robust::command::run(&a, out)?),
-        Command::Explain(a) => Ok(crate::explain::command::run(&a, out)?),
+        Command::Robust(a) => Ok(super::robust::run(&a, out)?),
+        Command::Explain(a) => Ok(super::explain::run(&a, out)?),
     }
 }
 

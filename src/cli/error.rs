@@ -124,10 +124,10 @@ pub enum CliError {
     },
     /// A robust optimisation that cannot run, or found nothing feasible.
     #[error(transparent)]
-    Robust(#[from] crate::robust::error::RobustError),
+    Robust(#[from] crate::study::robust::RobustError),
     /// An explanation that cannot be made.
     #[error(transparent)]
-    Explain(#[from] crate::explain::ExplainError),
+    Explain(#[from] crate::study::explain::ExplainError),
     /// A failure given as text by a module not yet on typed errors (the structure search).
     #[error("{0}")]
     Other(String),

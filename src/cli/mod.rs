@@ -6,11 +6,13 @@
 
 pub mod commands;
 pub mod error;
+pub mod explain;
 pub mod model_commands;
 pub mod options;
 pub mod output;
 pub mod params_io;
 pub mod reproduce;
+pub mod robust;
 pub mod spec_commands;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
@@ -43,9 +45,9 @@ pub enum Command {
     Search(crate::search::command::SearchArgs),
     /// Optimise the device for the worst ψ_peak over a speed range, with a damping margin and
     /// degraded dampers.
-    Robust(crate::robust::command::RobustArgs),
+    Robust(robust::RobustArgs),
     /// Why the inerter helps: modes, their shares of ψ, the device admittance, the energy.
-    Explain(crate::explain::command::ExplainArgs),
+    Explain(explain::ExplainArgs),
 }
 
 /// A device layout, as named on the command line.

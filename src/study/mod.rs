@@ -16,8 +16,10 @@
 pub mod calibration;
 pub mod device_opt;
 pub mod experiment;
+pub mod explain;
 pub mod paper;
 pub mod reproduce;
+pub mod robust;
 pub mod stability;
 
 pub use reproduce::*;

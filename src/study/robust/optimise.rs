@@ -8,8 +8,8 @@
 
 use super::RobustError;
 use super::objective::{Context, DeviceEvaluation, evaluate};
-use crate::experiment::Experiment;
 use crate::gear::model::GearModel;
+use crate::study::experiment::Experiment;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -170,7 +170,7 @@ impl Problem for RobustProblem<'_> {
         for (ci, v) in c.iter_mut().zip(e.constraints) {
             *ci = v + FEASIBILITY_MARGIN;
         }
-        e.worst_psi_peak / crate::paper::PSI_PEAK_NOMINAL
+        e.worst_psi_peak / crate::study::paper::PSI_PEAK_NOMINAL
     }
 }
 
@@ -348,7 +348,7 @@ pub fn dp5_check(
         .atol(1e-14)
         .max_steps(2_000_000)
         .build()
-        .map_err(crate::experiment::ExperimentError::from)?;
+        .map_err(crate::study::experiment::ExperimentError::from)?;
     let e = Experiment {
         method: Method::Dp5(dp5),
         ..ctx.experiment

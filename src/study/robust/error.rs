@@ -1,7 +1,7 @@
 //! Why a robust optimisation could not run, or did not find what was asked for.
 
-use crate::experiment::ExperimentError;
 use crate::gear::model::ModelError;
+use crate::study::experiment::ExperimentError;
 
 /// Why `shimmy robust` failed. Every message is one line naming the offending option,
 /// parameter or device.

@@ -66,7 +66,7 @@ impl Default for RobustSettings {
             speeds: 10,
             min_damping: 0.02,
             degraded: Some(0.5),
-            t_settle_max: crate::paper::T_SETTLE_MAX,
+            t_settle_max: crate::study::paper::T_SETTLE_MAX,
             settle_floor_at_limit: true,
             starts: 8,
             local_starts: 2,

@@ -16,8 +16,8 @@
 //! makes it at least 1: such a device is never feasible.
 
 use super::settings::RobustSettings;
-use crate::experiment::Experiment;
 use crate::gear::model::{FixedLinear, GearModel, ModelError};
+use crate::study::experiment::Experiment;
 use nalgebra::SMatrix;
 use serde::Serialize;
 use solver::ScanSettings;
@@ -152,7 +152,8 @@ impl Context {
         settings: &RobustSettings,
     ) -> Result<Self, super::RobustError> {
         settings.validate()?;
-        let experiment = experiment.resolved(&crate::experiment::gear_values(default_device))?;
+        let experiment =
+            experiment.resolved(&crate::study::experiment::gear_values(default_device))?;
         let grid = settings.grid(design_speed);
         let mut m = default_device.boxed_clone();
         let mut reference = Vec::with_capacity(grid.len());
@@ -180,7 +181,7 @@ impl Context {
 fn at_speed(model: &mut dyn GearModel, v: f64, experiment: &Experiment) -> SpeedPoint {
     match model
         .set("V", v)
-        .map_err(crate::experiment::ExperimentError::from)
+        .map_err(crate::study::experiment::ExperimentError::from)
         .and_then(|()| experiment.psi_of(model))
     {
         Ok(m) if m.peak.is_finite() => SpeedPoint {

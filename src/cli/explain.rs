@@ -3,16 +3,16 @@
 //!
 //! The calls into the shared CLI option code are all in [`resolve`].
 
-use super::ExplainError;
-use super::admittance::admittance;
-use super::energy::budget;
-use super::modes::breakdown;
-use super::report::{self, Explained};
 use crate::cli::{LayoutArg, ParamArgs};
-use crate::experiment::Experiment;
 use crate::gear::model::GearModel;
 use crate::gear::{self, GearParams, Layout};
-use crate::paper::{self, Case};
+use crate::study::experiment::Experiment;
+use crate::study::explain::ExplainError;
+use crate::study::explain::admittance::admittance;
+use crate::study::explain::energy::budget;
+use crate::study::explain::modes::breakdown;
+use crate::study::explain::report::{self, Explained};
+use crate::study::paper::{self, Case};
 use clap::Args;
 use model_spec::network::Device;
 use std::io::Write;
@@ -94,7 +94,7 @@ pub fn resolve(a: &ExplainArgs) -> Result<(Vec<Subject>, Experiment), ExplainErr
     let mut given = None;
     let gear = if let Some(expr) = &a.device {
         let m = crate::commands::device_model(expr, &a.params).map_err(input)?;
-        let g = crate::experiment::gear_values(&m);
+        let g = crate::study::experiment::gear_values(&m);
         let (device, params) = network(expr)?;
         given = Some(Subject {
             label: format!("device '{expr}'"),

@@ -7,8 +7,8 @@
 
 use super::ExplainError;
 use super::admittance::eval;
-use crate::experiment::Experiment;
 use crate::gear::model::GearModel;
+use crate::study::experiment::Experiment;
 use model_spec::network::Device;
 use serde::Serialize;
 

@@ -1,8 +1,8 @@
 //! ψ(t) by modal decomposition and each mode's share of it (see [`super`]).
 
 use super::ExplainError;
-use crate::experiment::Experiment;
 use crate::gear::model::{FixedLinear, GearModel, output};
+use crate::study::experiment::Experiment;
 use nalgebra::{Complex, SVector};
 use serde::Serialize;
 use solver::ModalDecomposition;

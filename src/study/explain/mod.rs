@@ -19,16 +19,15 @@
 //!   tyre.
 //!
 //! [`report`] writes `explain.md` (sentences generated from the numbers) and the figures;
-//! [`command`] is the CLI command.
+//! the CLI command is `crate::cli::explain`.
 
 pub mod admittance;
-pub mod command;
 pub mod energy;
 pub mod modes;
 pub mod report;
 
-use crate::experiment::ExperimentError;
 use crate::gear::model::ModelError;
+use crate::study::experiment::ExperimentError;
 
 /// Why `shimmy explain` failed; one line naming what failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

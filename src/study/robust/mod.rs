@@ -24,9 +24,8 @@
 //!
 //! Modules: [`settings`] (the problem's settings and limits), [`error`], [`objective`] (one
 //! device over the grid and its constraints), [`optimise`] (the scheme and its status),
-//! [`report`] (table, JSON, figure), [`command`] (the CLI command).
+//! [`report`] (table, JSON, figure); the CLI command is `crate::cli::robust`.
 
-pub mod command;
 pub mod error;
 pub mod objective;
 pub mod optimise;

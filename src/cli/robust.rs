@@ -2,18 +2,18 @@
 //! for, the run and its outputs.
 //!
 //! The calls into the shared CLI option code (`crate::options`, `crate::commands`) and the
-//! single-speed optimiser (`crate::device_opt`) are all in [`resolve`] and
+//! single-speed optimiser (`crate::study::device_opt`) are all in [`resolve`] and
 //! `single_speed`, so that they can be re-pointed in one place.
 
-use super::objective::{Context, evaluate};
-use super::optimise::{Bounded, RobustOptimum, RobustStatus, robust_optimise};
-use super::report::{self, Compared};
-use super::{RobustError, RobustSettings};
 use crate::cli::{LayoutArg, ParamArgs};
-use crate::experiment::Experiment;
 use crate::gear::model::GearModel;
 use crate::gear::{self, GearParams, Layout};
-use crate::paper::{self, Case};
+use crate::study::experiment::Experiment;
+use crate::study::paper::{self, Case};
+use crate::study::robust::objective::{Context, evaluate};
+use crate::study::robust::optimise::{Bounded, RobustOptimum, RobustStatus, robust_optimise};
+use crate::study::robust::report::{self, Compared};
+use crate::study::robust::{RobustError, RobustSettings};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use model_spec::network::Device;
@@ -63,7 +63,7 @@ pub struct RobustArgs {
     #[arg(
         long = "t-settle-max",
         value_name = "S",
-        default_value_t = crate::paper::T_SETTLE_MAX,
+        default_value_t = crate::study::paper::T_SETTLE_MAX,
         allow_negative_numbers = true
     )]
     pub t_settle_max: f64,
@@ -129,7 +129,7 @@ pub fn resolve(a: &RobustArgs, settings: &RobustSettings) -> Result<Resolved, Ro
             });
         }
         let dampers = damper_params(&parsed.device, m.device_params());
-        let gear = crate::experiment::gear_values(&m);
+        let gear = crate::study::experiment::gear_values(&m);
         return Ok(Resolved {
             name: expr.clone(),
             layout: None,
@@ -251,7 +251,7 @@ fn single_speed(
     experiment: &Experiment,
     t_settle_max: f64,
 ) -> Result<Box<dyn GearModel>, RobustError> {
-    use crate::device_opt::{DeviceOptSettings, optimise_device};
+    use crate::study::device_opt::{DeviceOptSettings, optimise_device};
     let start = crate::options::layout_device(layout);
     let s = DeviceOptSettings {
         t_settle_max,
@@ -263,7 +263,7 @@ fn single_speed(
 
 /// The single-speed optimum of a run-time device, as its values.
 fn single_speed_model(r: &Resolved, t_settle_max: f64) -> Result<Vec<(String, f64)>, RobustError> {
-    use crate::device_opt::{DeviceOptSettings, Vary, optimise_model};
+    use crate::study::device_opt::{DeviceOptSettings, Vary, optimise_model};
     let s = DeviceOptSettings {
         t_settle_max,
         ..Default::default()
