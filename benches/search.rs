@@ -10,8 +10,8 @@
 
 use rayon::prelude::*;
 use shimmy::experiment::Experiment;
-use shimmy::search::command::networks;
 use shimmy::search::network::{NetworkResult, NetworkStatus, optimise_network};
+use shimmy::search::networks;
 use shimmy::search::settings::SearchSettings;
 use std::time::Instant;
 

@@ -181,7 +181,7 @@ fn two_shards_merged_equal_one_run_and_resume_completes_a_cut_run() {
 /// is optimised and ranked on ψ like any other: it must come out feasible and DP5-verified.
 #[test]
 fn search_cyclic() {
-    let nets = shimmy::search::command::networks(2);
+    let nets = shimmy::search::networks(2);
     let (i, net) = nets
         .iter()
         .enumerate()

@@ -46,7 +46,7 @@ pub fn run(command: Command, out: &mut dyn Write) -> Result<(), CliError> {
         Command::Optimise(a) => optimise(&a, out),
         Command::Stability(a) => stability(&a, out),
         Command::Calibrate(a) => calibrate(&a, out),
-        Command::Search(a) => crate::search::command::run(&a, out),
+        Command::Search(a) => super::search::run(&a, out),
         Command::Robust(a) => Ok(super::robust::run(&a, out)?),
         Command::Explain(a) => Ok(super::explain::run(&a, out)?),
     }

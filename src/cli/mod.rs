@@ -13,6 +13,7 @@ pub mod output;
 pub mod params_io;
 pub mod reproduce;
 pub mod robust;
+pub mod search;
 pub mod spec_commands;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
@@ -42,7 +43,7 @@ pub enum Command {
     /// Identify the fifteen unknown parameters from the paper's reported numbers.
     Calibrate(CalibrateArgs),
     /// Optimise every spring/damper/inerter network of up to N elements and rank them.
-    Search(crate::search::command::SearchArgs),
+    Search(search::SearchArgs),
     /// Optimise the device for the worst ψ_peak over a speed range, with a damping margin and
     /// degraded dampers.
     Robust(robust::RobustArgs),

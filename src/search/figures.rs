@@ -176,7 +176,7 @@ pub fn write_all(
     }
 
     if let Some(best) = ranking.order.first().map(|&i| &all[i]).filter(feasible) {
-        let nets = super::command::networks(best.elements);
+        let nets = super::networks(best.elements);
         if let Some(net) = nets.iter().find(|n| n.key() == best.key) {
             let w: Vec<f64> = (0..=200)
                 .map(|i| 10f64.powf(-1.0 + 5.0 * i as f64 / 200.0))

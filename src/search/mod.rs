@@ -37,7 +37,6 @@
 //! Every reported optimum is re-evaluated with Dormand–Prince 5(4) at tight tolerances and
 //! must agree with the exact path to 1e-6 ([`network::Dp5Check`]).
 
-pub mod command;
 pub mod figures;
 pub mod mode_cap;
 pub mod network;
@@ -48,3 +47,11 @@ pub mod store;
 pub use network::{NetworkResult, NetworkStatus, optimise_network};
 pub use rank::{Ranking, pareto, rank};
 pub use settings::{SearchError, SearchSettings, Shard};
+
+/// Every canonical network of 1…`max` elements, in enumeration order (all sizes in order).
+pub fn networks(max: usize) -> Vec<model_spec::series_parallel::Net> {
+    model_spec::series_parallel::enumerate(max)
+        .into_iter()
+        .flatten()
+        .collect()
+}

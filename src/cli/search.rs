@@ -1,18 +1,20 @@
 //! `shimmy search` and `shimmy search merge`: arguments, the parallel run with progress, and
 //! the ranking table.
 
-use super::network::{NetworkResult, NetworkStatus, optimise_network};
-use super::rank::{Ranking, pareto, rank};
-use super::settings::{SearchError, SearchSettings, Shard};
-use super::store::{self, Manifest};
-use crate::cli::ParamArgs;
+use super::ParamArgs;
+use super::options::{CliError, experiment};
+use super::params_io;
 use crate::gear::model::GearModel;
 use crate::gear::runtime::RuntimeGear;
-use crate::options::{CliError, experiment};
-use crate::{paper, params_io, study};
+use crate::search::network::{NetworkResult, NetworkStatus, optimise_network};
+use crate::search::networks;
+use crate::search::rank::{Ranking, pareto, rank};
+use crate::search::settings::{SearchError, SearchSettings, Shard};
+use crate::search::store::{self, Manifest};
+use crate::study::{self, paper};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use model_spec::series_parallel::{Net, enumerate};
+use model_spec::series_parallel::Net;
 use rayon::prelude::*;
 use serde_json::json;
 use std::io::{IsTerminal, Write};
@@ -53,7 +55,7 @@ pub struct SearchArgs {
     pub starts: usize,
     /// Refuse element values whose fastest mode |λ| exceeds this (1/s): above it the
     /// device acts like its limit network, which is searched itself.
-    #[arg(long = "max-mode-rate", value_name = "R", default_value_t = super::mode_cap::DEFAULT_MAX_MODE_RATE)]
+    #[arg(long = "max-mode-rate", value_name = "R", default_value_t = crate::search::mode_cap::DEFAULT_MAX_MODE_RATE)]
     pub max_mode_rate: f64,
     /// Run only shard I of N (1-based), e.g. a Slurm array task.
     #[arg(long, value_name = "I/N", default_value = "1/1")]
@@ -210,16 +212,11 @@ pub fn settings(a: &SearchArgs) -> Result<(SearchSettings, Manifest), CliError> 
     Ok((s, manifest))
 }
 
-/// Every network of 1..=`max` elements with its enumeration index.
-pub fn networks(max: usize) -> Vec<Net> {
-    enumerate(max).into_iter().flatten().collect()
-}
-
 /// Runs the networks of `settings`'s shard not in `done`, appending each result to `file`;
 /// returns the new results in enumeration order.
 pub fn run_networks(
     settings: &SearchSettings,
-    experiment: &crate::experiment::Experiment,
+    experiment: &crate::study::experiment::Experiment,
     done: &[NetworkResult],
     file: &mut std::fs::File,
     jobs: Option<usize>,
@@ -335,7 +332,7 @@ fn finish(
     )
     .map_err(|e| CliError(format!("{}: {e}", path.display())))?;
     if manifest.shard_count == 1 {
-        super::figures::write_all(dir, manifest, all, &ranking).map_err(CliError::msg)?;
+        crate::search::figures::write_all(dir, manifest, all, &ranking).map_err(CliError::msg)?;
     }
     if as_json {
         return writeln!(out, "{value}").map_err(CliError::msg);
