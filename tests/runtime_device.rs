@@ -233,7 +233,14 @@ fn bad_devices_and_values_are_named() {
 fn assert_answer_or_error(cases: &[(&str, f64)]) {
     let exp = Experiment::default();
     for &(name, v) in cases {
-        let m = runtime(S1, &[(name, v)]);
+        let mut m = RuntimeGear::new(S1).unwrap();
+        // A value outside the parameter's domain (a negative spring: not passive) is refused
+        // when set, and the error names the parameter.
+        if let Err(e) = m.set(name, v) {
+            let e = e.to_string();
+            assert!(e.contains(&format!("`{name}`")), "{name}={v}: {e}");
+            continue;
+        }
         match exp.evaluate_of(&m) {
             Ok(r) => assert!(r.psi_peak.is_finite(), "{name}={v}: {r:?}"),
             Err(e) => assert!(!e.to_string().is_empty(), "{name}={v}"),
