@@ -15,7 +15,7 @@
 use crate::gear::compiled::Fokker100S1Params;
 use crate::gear::model::{GearModel, ModelError, unknown_param};
 use model_spec::network::Device;
-use model_spec::runtime::{Bound, check_bounded};
+use model_spec::runtime::{Bound, ParamError, check_bounded};
 use model_spec::spec::Spec;
 use model_spec::{Reduced, SpecError};
 use model_syntax::{Diagnostic, ParsedDevice};
@@ -173,9 +173,7 @@ pub struct RuntimeGear {
     expression: String,
     device_params: Vec<String>,
     reduced: Rc<Reduced>,
-    names: Vec<String>,
-    bounds: Vec<Bound>,
-    values: Vec<f64>,
+    params: DerivedValues,
 }
 
 impl RuntimeGear {
@@ -201,9 +199,11 @@ impl RuntimeGear {
         let gear = RuntimeGear {
             expression: expression.to_string(),
             device_params: device.params.clone(),
-            names: base.iter().map(|p| p.name.clone()).collect(),
-            bounds: base.iter().map(|p| bound_of(&p.name)).collect(),
-            values: reduced.system.defaults(),
+            params: DerivedValues {
+                names: base.iter().map(|p| p.name.clone()).collect(),
+                bounds: base.iter().map(|p| bound_of(&p.name)).collect(),
+                values: reduced.system.defaults(),
+            },
             reduced: Rc::new(reduced),
         };
         gear.state_matrix()?;
@@ -231,19 +231,16 @@ impl GearModel for RuntimeGear {
         format!("Fokker 100 with device '{}'", self.expression)
     }
     fn param_names(&self) -> Vec<String> {
-        self.names.clone()
+        self.params.names.clone()
     }
     fn get(&self, name: &str) -> Option<f64> {
-        let i = self.names.iter().position(|n| n == name)?;
-        Some(self.values[i])
+        self.params.get(name)
     }
     fn set(&mut self, name: &str, value: f64) -> Result<(), ModelError> {
-        let Some(i) = self.names.iter().position(|n| n == name) else {
+        if !self.params.names.iter().any(|n| n == name) {
             return Err(unknown_param(self, name));
-        };
-        check_bounded(name, value, self.bounds[i])?;
-        self.values[i] = value;
-        Ok(())
+        }
+        self.params.set(name, value)
     }
     fn state_names(&self) -> Vec<String> {
         self.reduced.state_names()
@@ -252,13 +249,49 @@ impl GearModel for RuntimeGear {
         self.reduced.states.len()
     }
     fn state_matrix_into(&self, a: &mut [f64]) -> Result<(), ModelError> {
-        state_matrix_rows(&self.reduced, &self.values, &self.name(), a)
+        state_matrix_rows(&self.reduced, &self.params.values, &self.name(), a)
     }
     fn initial_state(&self) -> Vec<f64> {
         self.reduced.initial.clone()
     }
     fn boxed_clone(&self) -> Box<dyn GearModel> {
         Box::new(self.clone())
+    }
+}
+
+/// The parameters of a model derived at run time: names, domains and values, in the order of
+/// the derived system's base parameters (shared by [`RuntimeGear`] and the spec-file model).
+#[derive(Debug, Clone)]
+pub struct DerivedValues {
+    /// The names, in the derived system's order.
+    pub names: Vec<String>,
+    /// Each one's domain.
+    pub bounds: Vec<Bound>,
+    /// Each one's value.
+    pub values: Vec<f64>,
+}
+
+impl DerivedValues {
+    /// The value of `name`, if it is one of the parameters.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        let i = self.names.iter().position(|n| n == name)?;
+        Some(self.values[i])
+    }
+
+    /// Sets `name` (which the caller has checked is a parameter) after checking its domain.
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), ModelError> {
+        let Some(i) = self.names.iter().position(|n| n == name) else {
+            return Err(ModelError::Param(ParamError::Unknown {
+                name: name.to_string(),
+                suggestions: model_spec::suggest::suggest(
+                    name,
+                    self.names.iter().map(String::as_str),
+                ),
+            }));
+        };
+        check_bounded(name, value, self.bounds[i])?;
+        self.values[i] = value;
+        Ok(())
     }
 }
 

@@ -12,8 +12,9 @@
 //! `FILE:line:col` ([`model_syntax::Diagnostic`]).
 
 use crate::gear::model::{GearModel, ModelError, Output, fokker_outputs, unknown_param};
+use crate::gear::runtime::DerivedValues;
 use model_spec::Reduced;
-use model_spec::runtime::{Bound, check_bounded, suggest};
+use model_spec::runtime::suggest;
 use model_syntax::{Diagnostic, Location, ParsedSpec};
 use std::path::Path;
 use std::rc::Rc;
@@ -78,9 +79,7 @@ pub struct SpecFileGear {
     file: String,
     model_name: String,
     reduced: Rc<Reduced>,
-    names: Vec<String>,
-    bounds: Vec<Bound>,
-    values: Vec<f64>,
+    params: DerivedValues,
     output: String,
     output_state: usize,
 }
@@ -131,9 +130,11 @@ impl SpecFileGear {
         };
         let gear = SpecFileGear {
             model_name: parsed.spec.name.clone(),
-            names: parsed.spec.params.iter().map(|p| p.name.clone()).collect(),
-            bounds: parsed.spec.params.iter().map(|p| p.bound()).collect(),
-            values: parsed.defaults(),
+            params: DerivedValues {
+                names: parsed.spec.params.iter().map(|p| p.name.clone()).collect(),
+                bounds: parsed.spec.params.iter().map(|p| p.bound()).collect(),
+                values: parsed.defaults(),
+            },
             reduced: Rc::new(reduced),
             output: output.to_string(),
             output_state,
@@ -165,19 +166,16 @@ impl GearModel for SpecFileGear {
         format!("{} ({})", self.model_name, self.file)
     }
     fn param_names(&self) -> Vec<String> {
-        self.names.clone()
+        self.params.names.clone()
     }
     fn get(&self, name: &str) -> Option<f64> {
-        let i = self.names.iter().position(|n| n == name)?;
-        Some(self.values[i])
+        self.params.get(name)
     }
     fn set(&mut self, name: &str, value: f64) -> Result<(), ModelError> {
-        let Some(i) = self.names.iter().position(|n| n == name) else {
+        if !self.params.names.iter().any(|n| n == name) {
             return Err(unknown_param(self, name));
-        };
-        check_bounded(name, value, self.bounds[i])?;
-        self.values[i] = value;
-        Ok(())
+        }
+        self.params.set(name, value)
     }
     fn state_names(&self) -> Vec<String> {
         self.reduced.state_names()
@@ -186,7 +184,7 @@ impl GearModel for SpecFileGear {
         self.reduced.states.len()
     }
     fn state_matrix_into(&self, a: &mut [f64]) -> Result<(), ModelError> {
-        crate::gear::runtime::state_matrix_rows(&self.reduced, &self.values, &self.name(), a)
+        crate::gear::runtime::state_matrix_rows(&self.reduced, &self.params.values, &self.name(), a)
     }
     fn initial_state(&self) -> Vec<f64> {
         self.reduced.initial.clone()
