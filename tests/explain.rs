@@ -8,6 +8,8 @@ use shimmy::experiment::Experiment;
 use shimmy::explain::admittance::admittance;
 use shimmy::explain::energy::budget;
 use shimmy::explain::modes::breakdown;
+use shimmy::gear::model::GearModel;
+use shimmy::gear::runtime::RuntimeGear;
 use shimmy::gear::{Fokker100S1, Fokker100S1Params, Fokker100S2, Fokker100S2Params, GearParams};
 use shimmy::paper::Case;
 use std::process::{Command, Output};
@@ -95,6 +97,85 @@ fn the_energy_budget_balances_and_matches_the_generated_energies() {
     }
 }
 
+/// Devices that are not a parallel combination of single elements: series nodes that are
+/// states (a damper or inerter touches them) and nodes the reduction eliminates (springs only:
+/// ε itself for a lone spring). The balance E(T) − E(0) = W_tyre − D closes to 1e-6 of the
+/// tyre's work (Simpson's error is below 1e-9 of the integrals, see `energy::SAMPLES`; the
+/// 1e-6 allows the stored energy's round-off near the window's end), and the stored energy at
+/// the window's end matches the derivation's own kinetic and potential energies (after
+/// elimination) to 1e-9.
+#[test]
+fn the_energy_budget_balances_for_any_network() {
+    let exp = Experiment::default();
+    for (expr, has_damper) in [
+        ("spring(k) + damper(c)", true),
+        ("spring(k) | damper(c) + inerter(b)", true),
+        ("(spring(k) | inerter(b)) + damper(c) | damper(c2)", true),
+        ("spring(k1) + spring(k2) | damper(c)", true),
+        ("spring(k)", false),
+        // A group joined only by an inerter, whose common motion only stiffness reaches: the
+        // derivation changes coordinates and eliminates the pivot.
+        ("inerter(b) + spring(k)", false),
+    ] {
+        let m = RuntimeGear::new(expr).unwrap();
+        let (device, _) = {
+            let d = shimmy::gear::device::parse(expr).unwrap();
+            (d.device, d.params)
+        };
+        let e = budget(&m, &device, &exp).unwrap_or_else(|err| panic!("{expr}: {err}"));
+        assert!(
+            e.residual.abs() <= 1e-6 * e.tyre_work.abs(),
+            "{expr}: residual {} of tyre work {}",
+            e.residual,
+            e.tyre_work
+        );
+        assert_eq!(
+            e.device_dampers > 0.0,
+            has_damper,
+            "{expr}: {}",
+            e.device_dampers
+        );
+        let stored = derived_energy(&m, &exp);
+        assert!(
+            (stored - e.stored_final).abs() <= 1e-9 * stored.abs(),
+            "{expr}: derivation {stored} vs budget {}",
+            e.stored_final
+        );
+    }
+}
+
+/// T + V at the window's end from the reduced model's symbolic energies: coordinates from
+/// their states, velocities of first-order coordinates from their rate equations.
+fn derived_energy(m: &RuntimeGear, exp: &Experiment) -> f64 {
+    use model_spec::expr::{Expr, Sym};
+    let r = m.reduced();
+    let h = exp.time_history_of(m, 3).unwrap();
+    let x = h.states.last().unwrap().clone();
+    let a = m.state_matrix().unwrap();
+    let ax: Vec<f64> = (0..x.len())
+        .map(|i| (0..x.len()).map(|j| a[(i, j)] * x[j]).sum())
+        .collect();
+    let base: Vec<f64> = r.system.params[..r.system.n_base]
+        .iter()
+        .map(|p| m.get(&p.name).unwrap())
+        .collect();
+    let params = r.system.param_values(&base);
+    let value = |s: &Sym| -> Option<Expr> {
+        Some(Expr::from_f64(match *s {
+            Sym::Param(i) => params[i as usize],
+            Sym::Coord(i, 0) => x[r.state_of[i as usize][0].expect("a kept coordinate")],
+            Sym::Coord(i, 1) => {
+                let [q, v] = r.state_of[i as usize];
+                v.map_or_else(|| ax[q.expect("a kept coordinate")], |v| x[v])
+            }
+            _ => return None,
+        }))
+    };
+    let t = r.kinetic.subst(&value).as_const().unwrap().to_f64();
+    let v = r.potential.subst(&value).as_const().unwrap().to_f64();
+    t + v
+}
+
 /// Y(jω) = k/(jω) + c + jωb for S2's parallel network, and the series rule for a damper in
 /// series with an inerter: 1/Y = 1/c + 1/(jωb).
 #[test]
@@ -135,14 +216,19 @@ fn explain_writes_its_report_and_figures() {
     let md = std::fs::read_to_string(dir.join("explain.md")).unwrap();
     assert!(md.contains("## The finding"), "{md}");
     assert!(md.contains("The inerter changes the mode that sets ψ_peak"));
-    // A series device is not a parallel combination: its energy split is refused, said so.
-    assert!(md.contains("Energy budget not computed"), "{md}");
+    // Every device's energy budget is computed, the series one too.
+    assert!(!md.contains("Energy budget not computed"), "{md}");
+    assert!(
+        md.contains("### With this tool's optima") && md.contains("### With the paper's optima")
+    );
     for f in [
         "admittance_magnitude.svg",
         "admittance_phase.svg",
         "psi_modes_default.svg",
         "psi_modes_s1.svg",
         "psi_modes_s2.svg",
+        "psi_modes_s1opt.svg",
+        "psi_modes_s2opt.svg",
         "psi_modes_given.svg",
     ] {
         assert!(dir.join(f).exists(), "{f}");

@@ -1,11 +1,13 @@
-//! `shimmy explain`: the default device, the paper's S1 and S2 optima and the given device,
-//! each taken apart by mode, admittance and energy; explain.md and the figures.
+//! `shimmy explain`: the default device, the paper's S1 and S2 optima, this tool's S1 and S2
+//! optima (`shimmy optimise` with its defaults, on the same gear) and the given device, each
+//! taken apart by mode, admittance and energy; explain.md and the figures.
 //!
 //! The calls into the shared CLI option code are all in [`resolve`].
 
 use crate::cli::{LayoutArg, ParamArgs};
 use crate::gear::model::GearModel;
 use crate::gear::{self, GearParams, Layout};
+use crate::study::device_opt::{DeviceOptSettings, optimise_device};
 use crate::study::experiment::Experiment;
 use crate::study::explain::ExplainError;
 use crate::study::explain::admittance::admittance;
@@ -87,8 +89,45 @@ pub fn paper_subject(case: Case, gear: &GearParams) -> Result<Subject, ExplainEr
     })
 }
 
-/// The subjects of the command line: default, S1, S2, then the given device (the only calls
-/// into the shared option code).
+/// This tool's optimum of `layout` (S1 or S2) on gear `gear`: `shimmy optimise --layout`'s
+/// defaults, from the same start. An optimum that misses a constraint is refused, not shown
+/// as an optimum.
+pub fn optimum_subject(
+    layout: Layout,
+    gear: &GearParams,
+    experiment: &Experiment,
+) -> Result<Subject, ExplainError> {
+    let start = crate::options::layout_device(layout);
+    let r = optimise_device(
+        gear,
+        layout,
+        start,
+        experiment,
+        &DeviceOptSettings::default(),
+    )
+    .map_err(input)?;
+    let (expr, label, short) = if layout.has_inerter() {
+        (S2_EXPRESSION, "S2 (this tool's optimum)", "S2opt")
+    } else {
+        (S1_EXPRESSION, "S1 (this tool's optimum)", "S1opt")
+    };
+    if !r.feasible {
+        return Err(input(format!(
+            "{label}: the optimisation found no feasible device on this gear"
+        )));
+    }
+    let (device, params) = network(expr)?;
+    Ok(Subject {
+        label: label.into(),
+        short: short.into(),
+        model: gear::preset(layout, &r.device.fitted_to(gear))?,
+        device,
+        params,
+    })
+}
+
+/// The subjects of the command line: default, the paper's S1 and S2, this tool's S1 and S2,
+/// then the given device (the only calls into the shared option code).
 pub fn resolve(a: &ExplainArgs) -> Result<(Vec<Subject>, Experiment), ExplainError> {
     let experiment = crate::options::experiment(&a.params).map_err(input)?;
     let mut given = None;
@@ -128,6 +167,8 @@ pub fn resolve(a: &ExplainArgs) -> Result<(Vec<Subject>, Experiment), ExplainErr
         paper_subject(Case::Default, &gear)?,
         paper_subject(Case::S1, &gear)?,
         paper_subject(Case::S2, &gear)?,
+        optimum_subject(Layout::S1, &gear, &experiment)?,
+        optimum_subject(Layout::S2, &gear, &experiment)?,
     ];
     subjects.extend(given);
     Ok((subjects, experiment))

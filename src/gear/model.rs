@@ -81,6 +81,13 @@ pub trait GearModel: fmt::Debug {
         false
     }
 
+    /// The run-time derivation the model evaluates, if it has one (models derived at run
+    /// time do; generated ones carry no symbolic form). Lets a study read the derivation's
+    /// coordinates behind the states (e.g. the energy budget of `shimmy explain`).
+    fn derivation(&self) -> Option<&model_spec::Reduced> {
+        None
+    }
+
     /// The number of states.
     fn state_count(&self) -> usize {
         self.state_names().len()

@@ -254,6 +254,9 @@ impl GearModel for RuntimeGear {
     fn initial_state(&self) -> Vec<f64> {
         self.reduced.initial.clone()
     }
+    fn derivation(&self) -> Option<&model_spec::Reduced> {
+        Some(&self.reduced)
+    }
     fn boxed_clone(&self) -> Box<dyn GearModel> {
         Box::new(self.clone())
     }

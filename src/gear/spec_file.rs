@@ -189,6 +189,9 @@ impl GearModel for SpecFileGear {
     fn initial_state(&self) -> Vec<f64> {
         self.reduced.initial.clone()
     }
+    fn derivation(&self) -> Option<&model_spec::Reduced> {
+        Some(&self.reduced)
+    }
     fn boxed_clone(&self) -> Box<dyn GearModel> {
         Box::new(self.clone())
     }

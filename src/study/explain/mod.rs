@@ -11,7 +11,8 @@
 //!   admittances, series elements add impedances 1/Y. A phase of −90° is spring-like, 0°
 //!   damper-like, +90° inerter-like.
 //! - **Energy** ([`energy`]): along the exact response, the power of every damper
-//!   (c q̇² for a damper on q), the power of the tyre forces
+//!   (c ė² for a damper on stretch e; the device's elements from its network, any topology),
+//!   the power of the tyre forces
 //!   P_tyre = −2 α (C_Fα ẏ_c + C_Mα ψ̇), y_c = (f_a + r f_a′) η + r φ + e ψ, integrated by
 //!   Simpson's rule; with the stored energy E = T + V, E(t) − E(0) = W_tyre − D (the
 //!   gyroscopic coupling does no work). The initial state α(0) = 0.1 rad stores no energy

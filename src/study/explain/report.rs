@@ -233,30 +233,44 @@ pub fn markdown(devices: &[Explained], speed: f64) -> String {
         }
     }
     let find = |short: &str| devices.iter().find(|d| d.short == short);
-    if let (Some(s1), Some(s2)) = (find("S1"), find("S2")) {
-        let _ = writeln!(s, "## The finding\n\n{}", inerter_sentences(s1, s2));
-        let get = |n: &str| s2.values.iter().find(|(m, _)| m == n).map(|(_, v)| *v);
-        if let (Some(k), Some(b)) = (get("k"), get("b")) {
-            let _ = writeln!(
-                s,
-                "\nS2's spring and inerter cancel at √(k/b)/2π = {:.2} Hz, where the device acts \
-                 as its damper alone; below that frequency it is a spring {:.1} times stiffer \
-                 than S1's.",
-                (k / b).sqrt() / (2.0 * std::f64::consts::PI),
-                s1.values
-                    .iter()
-                    .find(|(m, _)| m == "k")
-                    .map_or(f64::NAN, |(_, k1)| k / k1)
-            );
-        }
-        if let (Ok(e1), Ok(e2)) = (&s1.energy, &s2.energy) {
-            let _ = writeln!(
-                s,
-                "\nThe tyre feeds {:.4} J into the gear with S1 and {:.4} J with S2; the device \
-                 dampers take {:.4} J and {:.4} J of it.",
-                e1.tyre_work, e2.tyre_work, e1.device_dampers, e2.device_dampers
-            );
+    let mut heading = false;
+    for (a, b, whose) in [
+        ("S1opt", "S2opt", "this tool's optima"),
+        ("S1", "S2", "the paper's optima"),
+    ] {
+        if let (Some(s1), Some(s2)) = (find(a), find(b)) {
+            if !heading {
+                let _ = writeln!(s, "## The finding\n");
+                heading = true;
+            }
+            let _ = writeln!(s, "### With {whose}\n\n{}", inerter_sentences(s1, s2));
+            finding_details(&mut s, s1, s2);
         }
     }
     s
+}
+
+/// The spring–inerter cancellation frequency and the energy split of an S1/S2 pair.
+fn finding_details(s: &mut String, s1: &Explained, s2: &Explained) {
+    let get = |d: &Explained, n: &str| d.values.iter().find(|(m, _)| m == n).map(|(_, v)| *v);
+    if let (Some(k), Some(b)) = (get(s2, "k"), get(s2, "b")) {
+        let _ = writeln!(
+            s,
+            "\n{}'s spring and inerter cancel at √(k/b)/2π = {:.2} Hz, where the device acts \
+             as its damper alone; below that frequency it is a spring {:.1} times stiffer \
+             than {}'s.",
+            s2.short,
+            (k / b).sqrt() / (2.0 * std::f64::consts::PI),
+            get(s1, "k").map_or(f64::NAN, |k1| k / k1),
+            s1.short,
+        );
+    }
+    if let (Ok(e1), Ok(e2)) = (&s1.energy, &s2.energy) {
+        let _ = writeln!(
+            s,
+            "\nThe tyre feeds {:.4} J into the gear with {} and {:.4} J with {}; the device \
+             dampers take {:.4} J and {:.4} J of it.\n",
+            e1.tyre_work, s1.short, e2.tyre_work, s2.short, e1.device_dampers, e2.device_dampers
+        );
+    }
 }
