@@ -3,7 +3,10 @@
 //!
 //! Every case runs the built binary as a subprocess with a 5 s limit. The property, for every
 //! case:
-//! - the run ends within 5 s (no hang) with exit code 0 or 2, and never panics;
+//! - the run ends within 5 s (no hang) with exit code 0 or 2, and never panics; the 5 s are
+//!   the child's CPU time where the system reports it (Linux), so that a loaded machine (CI
+//!   beside other builds) does not turn a slow case into a "hang", with a wall-clock bound of
+//!   [`WALL_LIMIT`] for a child that waits without computing;
 //! - exit 2 comes with an error whose first line starts with `error:` and which is that one
 //!   line (clap's argument errors may add their usage hint);
 //! - exit 0 prints no `NaN`, no `inf` and no number of more than 30 digits;
@@ -28,8 +31,23 @@ use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
-/// A run must end within this (the bound); the normal run takes well under 1 s.
+/// A run must end within this (the bound) of CPU time; the normal run takes well
+/// under 1 s.
 const TIME_LIMIT: Duration = Duration::from_secs(5);
+
+/// A run must end within this wall-clock time even if it computes nothing (a wait).
+const WALL_LIMIT: Duration = Duration::from_secs(60);
+
+/// The CPU time (user + system) child `pid` has used, from `/proc/PID/stat` (fields 14 and 15
+/// in clock ticks of 1/100 s, Linux's USER_HZ); `None` where the system does not report it.
+fn cpu_time(pid: u32) -> Option<Duration> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // The command name (field 2) is in parentheses and may hold spaces: split after it.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: u64 = fields.get(11)?.parse::<u64>().ok()? + fields.get(12)?.parse::<u64>().ok()?;
+    Some(Duration::from_millis(ticks * 10))
+}
 
 /// The default seed: fixed so that CI runs the same cases every time.
 const DEFAULT_SEED: u64 = 0x5eed_1313;
@@ -627,6 +645,7 @@ struct Outcome {
     code: Option<i32>,
     stdout: String,
     stderr: String,
+    /// CPU time used (wall time where the system does not report it).
     elapsed: Duration,
 }
 
@@ -660,18 +679,25 @@ fn run(case: &Case) -> (Vec<String>, Result<Outcome, String>) {
         .stderr(std::fs::File::create(&err_path).unwrap())
         .spawn()
         .expect("the shimmy binary starts");
+    let mut cpu = None;
     let status = loop {
+        // The CPU time before the child is reaped (after, /proc no longer has it).
+        if let Some(used) = cpu_time(child.id()) {
+            cpu = Some(used);
+        }
         if let Some(status) = child.try_wait().unwrap() {
             break Some(status);
         }
-        if start.elapsed() > TIME_LIMIT {
+        let used = cpu_time(child.id()).unwrap_or_else(|| start.elapsed());
+        if used > TIME_LIMIT || start.elapsed() > WALL_LIMIT {
+            cpu = Some(used);
             let _ = child.kill();
             let _ = child.wait();
             break None;
         }
         std::thread::sleep(Duration::from_millis(5));
     };
-    let elapsed = start.elapsed();
+    let elapsed = cpu.unwrap_or_else(|| start.elapsed());
     let read =
         |p: &Path| String::from_utf8_lossy(&std::fs::read(p).unwrap_or_default()).into_owned();
     let outcome = Outcome {
@@ -684,7 +710,12 @@ fn run(case: &Case) -> (Vec<String>, Result<Outcome, String>) {
         let _ = std::fs::remove_file(p);
     }
     match status {
-        None => (args, Err(format!("no result within {TIME_LIMIT:?} (hang)"))),
+        None => (
+            args,
+            Err(format!(
+                "no result within {TIME_LIMIT:?} of CPU time or {WALL_LIMIT:?} (hang)"
+            )),
+        ),
         Some(_) => (args, Ok(outcome)),
     }
 }

@@ -43,7 +43,8 @@ pub struct RobustSettings {
     pub seed: u64,
     /// Evaluation cap of each pattern search; default 400.
     pub pattern_evaluations: usize,
-    /// Evaluation cap of the Nelder–Mead stage; default 200.
+    /// Evaluation cap of the Nelder–Mead stage; default 600 (on the shipped gear S2 converges
+    /// after about 290; 200 cut it short).
     pub nelder_mead_evaluations: usize,
     /// Mesh tolerance of the pattern search in scaled (log) coordinates; default 1e-4 (over
     /// the 5 decades of k, 5e-4 decades ≈ 0.1 %).
@@ -72,7 +73,7 @@ impl Default for RobustSettings {
             local_starts: 2,
             seed: 12,
             pattern_evaluations: 400,
-            nelder_mead_evaluations: 200,
+            nelder_mead_evaluations: 600,
             mesh_tolerance: 1e-4,
             scan_initial_samples: 8,
             spring_bounds: (1e3, 1e8),
