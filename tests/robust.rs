@@ -306,3 +306,74 @@ fn settings_reject_every_value_out_of_their_documented_range() {
     assert_eq!((g[0], g[10]), (5.0, 80.0));
     assert_eq!(ok.grid(5.0).len(), 10, "an end point is not added twice");
 }
+
+/// S1 (spring ∥ damper) has no robust optimum on the shipped gear: the default damper, itself
+/// an S1 device, settles 0.3 ms too slowly at the design speed (0.1103 s against 0.110 s), and
+/// every S1 device that settles faster there settles slower than the default somewhere above
+/// 50 m/s. That `INFEASIBLE` is the problem's, not a weak search's: a 25 × 25 log grid over the
+/// whole bounds and a 15 × 15 grid within ±20 % of the default device find no feasible point
+/// either, and none with less violation than the optimiser's result.
+#[test]
+fn the_s1_robust_problem_is_infeasible_by_an_exhaustive_grid_too() {
+    use shimmy::experiment::Experiment;
+    use shimmy::robust::objective::{Context, evaluate};
+    use shimmy::robust::optimise::{Bounded, robust_optimise};
+    let settings = RobustSettings::default();
+    let gear = GearParams::default();
+    let default = shimmy::gear::preset(Layout::Default, &gear).unwrap();
+    let ctx = Context::new(default.as_ref(), gear.V, &Experiment::default(), &settings).unwrap();
+    let dampers = vec!["c".to_string()];
+    let log_grid = |lo: f64, hi: f64, n: usize| -> Vec<f64> {
+        (0..n)
+            .map(|i| (lo.ln() + (hi / lo).ln() * i as f64 / (n - 1) as f64).exp())
+            .collect()
+    };
+    let (k_lo, k_hi) = settings.spring_bounds;
+    let (c_lo, c_hi) = settings.damper_bounds;
+    let mut points = Vec::new();
+    for k in log_grid(k_lo, k_hi, 25) {
+        for c in log_grid(c_lo, c_hi, 25) {
+            points.push((k, c));
+        }
+    }
+    for k in log_grid(0.8 * gear.k, 1.2 * gear.k, 15) {
+        for c in log_grid(0.8 * gear.c, 1.2 * gear.c, 15) {
+            points.push((k, c));
+        }
+    }
+    let mut least = f64::INFINITY;
+    for (k, c) in points {
+        let m = shimmy::gear::preset(Layout::S1, &GearParams { k, c, ..gear }).unwrap();
+        let e = evaluate(m.as_ref(), &dampers, &ctx);
+        assert!(!e.feasible, "k = {k:e}, c = {c:e} is feasible: {e:?}");
+        least = least.min(e.max_violation());
+    }
+    let model = shimmy::gear::preset(Layout::S1, &gear).unwrap();
+    let vary = [
+        Bounded {
+            name: "k".into(),
+            lo: k_lo,
+            hi: k_hi,
+        },
+        Bounded {
+            name: "c".into(),
+            lo: c_lo,
+            hi: c_hi,
+        },
+    ];
+    let r = robust_optimise(
+        model.as_ref(),
+        &vary,
+        &dampers,
+        &[vec![gear.k, gear.c]],
+        &ctx,
+        &|_| {},
+    )
+    .unwrap();
+    assert!(!r.evaluation.feasible);
+    let reached = r.evaluation.max_violation();
+    assert!(
+        reached > 0.0 && reached <= least,
+        "optimiser's violation {reached:e} against the grid's least {least:e}"
+    );
+}

@@ -527,11 +527,19 @@ fn write_summary(
     }
     writeln!(
         out,
-        "robust optimisation of {} over {}..{} m/s ({} grid speeds, margin ζ ≥ {}, {}): {}",
+        "robust optimisation of {} over {}..{} m/s ({} grid speeds, t_settle ≤ {} s at {} m/s \
+         and elsewhere ≤ {}, margin ζ ≥ {}, {}): {}",
         r.name,
         settings.speed_range.0,
         settings.speed_range.1,
         e.by_speed.len(),
+        settings.t_settle_max,
+        design,
+        if settings.settle_floor_at_limit {
+            format!("max(the default device's, {} s)", settings.t_settle_max)
+        } else {
+            "the default device's (--strict-settle)".to_string()
+        },
         settings.min_damping,
         match settings.degraded {
             Some(f) => format!("dampers {} × {f} stable", r.dampers.join(", ")),
