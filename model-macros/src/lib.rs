@@ -19,25 +19,41 @@
 
 mod expand;
 
-use model_syntax::{ast, valid};
+use model_syntax::{Input, valid};
 
 use proc_macro::TokenStream;
 
 /// Expands a model spec into a parameter struct, a model struct with its first-order
 /// equations of motion, and implementations of the solver's traits. See the README.
+///
+/// The spec is written inside the braces, or read from a spec file with slots after the
+/// struct line: `include "FILE" { SLOT { tokens } .. }`, the path relative to the invoking
+/// crate's `CARGO_MANIFEST_DIR` (see `model_syntax::include`); the expansion then also holds
+/// an `include_str!` of the file, so that cargo rebuilds when it changes.
 #[proc_macro]
 pub fn model(input: TokenStream) -> TokenStream {
     let start = std::time::Instant::now();
     let input = proc_macro2::TokenStream::from(input);
-    let out = ast::parse(input)
-        .and_then(|m| valid::check(&m).map(|r| (m, r)))
-        .map(|(m, r)| {
-            let tokens = expand::expand(&m, &r);
-            dump(&m.ident.to_string(), &tokens, start.elapsed());
-            tokens
-        });
+    let out = model_syntax::parse_input(input).and_then(|input| match input {
+        Input::Spec(m) => valid::check(&m).map(|r| (m, r, None)),
+        Input::Include(inc) => {
+            let dir = std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_default();
+            let file = inc.file(std::path::Path::new(&dir));
+            inc.resolve(std::path::Path::new(&dir))
+                .map(|(m, r)| (m, r, Some(file)))
+        }
+    });
     match out {
-        Ok(tokens) => tokens.into(),
+        Ok((m, r, file)) => {
+            let mut tokens = expand::expand(&m, &r);
+            if let Some(file) = file {
+                // Ties the crate's build to the file: cargo rebuilds when it changes.
+                let path = file.display().to_string();
+                tokens.extend(quote::quote! { const _: &str = ::core::include_str!(#path); });
+            }
+            dump(&m.ident.to_string(), &tokens, start.elapsed());
+            tokens.into()
+        }
         Err(e) => e.into_compile_error().into(),
     }
 }

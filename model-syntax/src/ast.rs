@@ -27,6 +27,7 @@ mod kw {
     syn::custom_keyword!(to);
     syn::custom_keyword!(ground);
     syn::custom_keyword!(node);
+    syn::custom_keyword!(include);
 }
 
 /// The element keywords, for the "unknown element" message.
@@ -81,6 +82,41 @@ pub fn parse(tokens: TokenStream) -> syn::Result<Model> {
         spec,
         spans: cx.spans,
     })
+}
+
+/// A `model!` input: a spec written out, or an `include` of a spec file with slots
+/// ([`crate::include`]).
+pub enum Input {
+    /// The spec itself.
+    Spec(Model),
+    /// `include "FILE" { .. }` after the struct line.
+    Include(crate::include::Include),
+}
+
+/// Parses a `model!` input: the struct line, then either the spec's items or one `include`.
+pub fn parse_input(tokens: TokenStream) -> syn::Result<Input> {
+    let include = (|input: ParseStream| {
+        let attrs = input.call(Attribute::parse_outer)?;
+        let vis: Visibility = input.parse()?;
+        input.parse::<Token![struct]>()?;
+        let ident: Ident = input.parse()?;
+        input.parse::<Token![;]>()?;
+        if input.peek(kw::include) && input.peek2(LitStr) {
+            let inc = crate::include::parse_include(input, attrs, vis, ident);
+            // The include's own error, not the spec parser's "unknown element `include`".
+            input.parse::<TokenStream>()?;
+            Ok(Some(inc))
+        } else {
+            input.parse::<TokenStream>()?;
+            Ok(None)
+        }
+    })
+    .parse2(tokens.clone());
+    match include {
+        Ok(Some(inc)) => inc.map(Input::Include),
+        // Not an include (or a broken struct line): the spec parser gives the message.
+        _ => parse(tokens).map(Input::Spec),
+    }
 }
 
 fn parse_model(

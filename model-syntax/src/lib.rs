@@ -22,17 +22,19 @@
 //! derives it, [`text`] reads spec text (tokenised by proc-macro2 with `span-locations`, which
 //! gives every token its line and column), [`device`] reads a device expression on its own
 //! (the network grammar after `network A to B:`, e.g. a command line's `--device`),
-//! [`diagnostic`] renders located errors. The
+//! [`diagnostic`] renders located errors, [`include`] fills a spec file's slots (`@NAME@`) and
+//! reads one into `model!` at compile time (`include "FILE" { SLOT { .. } }`). The
 //! macro's code generation lives in `model-macros`.
 #![warn(missing_docs)]
 
 pub mod ast;
 pub mod device;
 pub mod diagnostic;
+pub mod include;
 pub mod text;
 pub mod valid;
 
-pub use ast::{Model, parse};
+pub use ast::{Input, Model, parse, parse_input};
 pub use device::{ParsedDevice, parse_device};
 pub use diagnostic::{Cause, Diagnostic, Location};
 pub use text::{ParsedSpec, derive_file, load_file, parse_named, parse_spec};
