@@ -48,7 +48,8 @@ fn chain(n: usize) -> String {
     s
 }
 
-/// The Fokker 100 gear of `src/gear.rs` (same defaults) with the device
+/// The Fokker 100 gear of `src/gear/fokker100-device.shimmy` (read by `model!`'s `include`,
+/// so the same defaults, units and domains) with the device
 /// `(spring(k1) | damper(c1) | inerter(b1)) + … + (spring(kM) | damper(cM) | inerter(bM))`.
 /// Stage values are M times the paper's S2 optimum, so that the series has the S2 device's
 /// static stiffness, damping and inertance.
@@ -61,55 +62,25 @@ fn gear(m: usize) -> String {
     )
     .unwrap();
     writeln!(s, "    pub struct Gear{m};").unwrap();
-    s.push_str(
-        "    params {
-        I_psi_tot = 72.2315939306741 positive, m1 = 578.9498055237244, e = 0.02874251606728535,
-        s = 0.6428572012080882, f_a = 1.0, f_a1 = 1.4591492732145386,
-        I_phi = 47.00753974592669 positive, m_f = 312.0948735740018 positive,
-        I_yb = 11.139723950199873, r = 0.4352122184211337 positive, C_Fa = 2201717.222391141,
-        C_Ma = 11034.458005578434, sigma = 0.3732179389176278 positive, a = 0.15774941111723714,
-        F_z0 = 80044.53702872769 positive, c_psi = 1.06e3, c_phi = 540.0, k_v = 8.64e5,
-        k_psi = 6.45e5, k_phi = 2.15e6, tau1 = 72.0, zeta_n = 0.05, V = 50.0 positive,
-",
-    );
+    writeln!(s, "    include \"src/gear/fokker100-device.shimmy\" {{").unwrap();
+    s.push_str("        DEVICE_PARAMS {\n");
     for i in 1..=m {
         let f = m as f64;
         writeln!(
             s,
-            "        k{i} = {:?}, c{i} = {:?}, b{i} = {:?} positive,",
+            "            k{i} = {:?}, c{i} = {:?}, b{i} = {:?} positive,",
             2.90e6 * f,
             1.50e4 * f,
             318.71 * f
         )
         .unwrap();
     }
-    s.push_str(
-        "        Omega := V / r,
-    }
-    coordinates { psi, eta, phi }
-    inertia I_psi_tot on psi;
-    coupling m1 * e * f_a on psi, eta;
-    inertia I_phi on phi + f_a1 * eta;
-    modal eta { mass m_f, frequency tau1, damping zeta_n }
-    spring k_phi on phi;
-    spring 2 * k_v on s / 2 * (f_a1 * eta + phi);
-    damper c_psi on psi;
-    damper c_phi on phi;
-    gyroscopic 2 * I_yb * Omega couples psi with f_a1 * eta + phi;
-    tyre alpha {
-        count 2,
-        relaxation sigma,
-        speed V,
-        half_contact a,
-        lateral C_Fa at (f_a + r * f_a1) * eta + r * phi + e * psi,
-        aligning C_Ma on psi,
-    }
-    network psi to ground: spring(k_psi) + node(eps)",
-    );
+    s.push_str("        }\n        DEVICE {");
     for i in 1..=m {
-        write!(s, " + (spring(k{i}) | damper(c{i}) | inerter(b{i}))").unwrap();
+        let join = if i == 1 { " " } else { " + " };
+        write!(s, "{join}(spring(k{i}) | damper(c{i}) | inerter(b{i}))").unwrap();
     }
-    s.push_str(";\n    initial { alpha = 0.1 }\n}\n");
+    s.push_str(" }\n    }\n}\n");
     s
 }
 

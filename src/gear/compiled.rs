@@ -1,6 +1,11 @@
-//! The Fokker 100 main landing gear (docs/model.md) as `model!` specs, in three device layouts.
+//! The Fokker 100 main landing gear (docs/model.md) compiled by `model!`, in three device
+//! layouts.
 //!
-//! Every term of docs/model.md's equations 6–10 comes from one line of the spec below:
+//! The gear is written once, in the spec file `src/gear/fokker100-device.shimmy`, which
+//! [`fokker100!`](crate::fokker100) reads at compile time with the layout's device in its slot
+//! (the same file [`crate::gear::runtime`] fills with any device at run time, and where every
+//! default, unit, bound and description lives). Every term of docs/model.md's equations 6–10
+//! comes from one line of that spec:
 //!
 //! | spec line | energy / force | docs/model.md term |
 //! |---|---|---|
@@ -34,10 +39,13 @@
 //! S2 too (the inerter is ε's only inertia). Only the trail e and the mode shape f_a, f_a1 may
 //! take either sign.
 
-/// Writes the Fokker 100 spec (docs/model.md) with the given device parameters and device
-/// network between ε and the ground: `fokker100! { /// doc  Name, device_params { .. }
-/// device { .. } }` declares `Name` and `NameParams` through `model!`. The invoking crate
-/// needs `model-macros`, `model-spec`, `nalgebra` and `solver` as dependencies.
+/// The Fokker 100 spec (docs/model.md) with the given device parameters and device network
+/// between ε and the ground: `fokker100! { /// doc  Name, device_params { .. } device { .. } }`
+/// declares `Name` and `NameParams` through `model!`, which reads the gear from the one spec
+/// file `src/gear/fokker100-device.shimmy` at compile time (`include`, its slots
+/// `@DEVICE_PARAMS@` and `@DEVICE@` filled with the two groups). The path is the shimmy
+/// package's, so the macro works within this package (its library, tests, benches and
+/// examples); the invoking code needs `model-macros`, `model-spec`, `nalgebra` and `solver`.
 #[macro_export]
 macro_rules! fokker100 {
     (
@@ -50,67 +58,10 @@ macro_rules! fokker100 {
             $(#[doc = $doc])*
             pub struct $name;
 
-            params {
-                I_psi_tot = 72.2315939306741 [kg m^2] positive "total torsional-yaw moment of inertia",
-                m1 = 578.9498055237244 [kg] positive "unsprung mass",
-                e = 0.02874251606728535 [m] "mechanical trail",
-                s = 0.6428572012080882 [m] positive "distance between the two wheels",
-                f_a = 1.0 [-] "lateral mode shape at the bottom of the leg",
-                f_a1 = 1.4591492732145386 [1/m] "slope of the lateral mode shape (f_a')",
-                I_phi = 47.00753974592669 [kg m^2] positive "torsional-roll moment of inertia",
-                m_f = 312.0948735740018 [kg] positive "modal mass of the hanging gear",
-                I_yb = 11.139723950199873 [kg m^2] positive "polar moment of inertia of wheel, tyre and brake",
-                r = 0.4352122184211337 [m] positive "loaded tyre radius",
-                C_Fa = 2201717.222391141 [N/rad] positive "lateral force slope per tyre",
-                C_Ma = 11034.458005578434 [N m/rad] positive "aligning moment slope per tyre",
-                sigma = 0.3732179389176278 [m] positive "relaxation length",
-                a = 0.15774941111723714 [m] nonnegative "half contact length",
-                F_z0 = 80044.53702872769 [N] positive "static vertical load per tyre",
-                c_psi = 1.06e3 [N m s/rad] nonnegative "torsional-yaw damping",
-                c_phi = 540.0 [N m s/rad] nonnegative "torsional-roll damping",
-                k_v = 8.64e5 [N/m] positive "vertical stiffness of one shock strut",
-                k_psi = 6.45e5 [N m/rad] positive "structural torsional stiffness between the sliding member and the device",
-                k_phi = 2.15e6 [N m/rad] positive "torsional-roll stiffness",
-                tau1 = 72.0 [rad/s] positive "lateral natural frequency (angular; Table 1 prints 72.0 Hz, see the module docs)",
-                zeta_n = 0.05 [-] nonnegative "damping ratio of the lateral mode",
-                V = 50.0 [m/s] positive "forward speed",
-                $($device_params)*
-                Omega := V / r [rad/s] "wheel spin rate",
+            include "src/gear/fokker100-device.shimmy" {
+                DEVICE_PARAMS { $($device_params)* }
+                DEVICE { $($device)* }
             }
-
-            coordinates {
-                psi "torsional yaw of the sliding member about the main-fitting axis [rad]",
-                eta "modal coordinate of the first lateral bending mode [m]",
-                phi "torsional roll of the wheel axle about the trail [rad]",
-            }
-
-            inertia I_psi_tot on psi;
-            coupling m1 * e * f_a on psi, eta;
-            inertia I_phi on phi + f_a1 * eta;
-            modal eta { mass m_f, frequency tau1, damping zeta_n }
-            spring k_phi on phi;
-            // Two shock struts s/2 either side of the axle centre.
-            spring 2 * k_v on s / 2 * (f_a1 * eta + phi);
-            damper c_psi on psi;
-            damper c_phi on phi;
-            // Both wheels spin at Omega: their angular momentum 2 I_yb Omega couples the yaw
-            // with the roll of the spin axis.
-            gyroscopic 2 * I_yb * Omega couples psi with f_a1 * eta + phi;
-
-            tyre alpha {
-                count 2,
-                relaxation sigma,
-                speed V,
-                half_contact a,
-                lateral C_Fa at (f_a + r * f_a1) * eta + r * phi + e * psi,
-                aligning C_Ma on psi,
-            }
-
-            // psi reaches the ground through k_psi in series with the device; the node
-            // between them is the paper's eps.
-            network psi to ground: spring(k_psi) + node(eps) + ($($device)*);
-
-            initial { alpha = 0.1 }
         }
     };
 }

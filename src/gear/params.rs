@@ -114,36 +114,41 @@ pub struct GearParams {
     pub b: f64,
 }
 
+// `values` lists 26 parameters: the spec must have as many.
+const _: () = assert!(GearParams::NAMES.len() == 26);
+
 impl Default for GearParams {
-    /// docs/model.md's Table 1, the shipped identified set (`data/identified.json`, see
-    /// PARAMETERS.md) and the default device; b = 0.
+    /// The spec's defaults (`src/gear/fokker100-device.shimmy`: docs/model.md's Table 1 and
+    /// the shipped identified set `data/identified.json`, see PARAMETERS.md) with the default
+    /// device of the compiled S1 layout; b = 0 (no inerter).
     fn default() -> Self {
+        let d = crate::gear::Fokker100S1Params::default();
         GearParams {
-            I_psi_tot: 72.2315939306741,
-            m1: 578.9498055237244,
-            e: 0.02874251606728535,
-            s: 0.6428572012080882,
-            f_a: 1.0,
-            f_a1: 1.4591492732145386,
-            I_phi: 47.00753974592669,
-            m_f: 312.0948735740018,
-            I_yb: 11.139723950199873,
-            r: 0.4352122184211337,
-            C_Fa: 2201717.222391141,
-            C_Ma: 11034.458005578434,
-            sigma: 0.3732179389176278,
-            a: 0.15774941111723714,
-            F_z0: 80044.53702872769,
-            c_psi: 1.06e3,
-            c_phi: 540.0,
-            k_v: 8.64e5,
-            k_psi: 6.45e5,
-            k_phi: 2.15e6,
-            tau1: 72.0,
-            zeta_n: 0.05,
-            V: 50.0,
-            k: 1.85e5,
-            c: 7.40e3,
+            I_psi_tot: d.I_psi_tot,
+            m1: d.m1,
+            e: d.e,
+            s: d.s,
+            f_a: d.f_a,
+            f_a1: d.f_a1,
+            I_phi: d.I_phi,
+            m_f: d.m_f,
+            I_yb: d.I_yb,
+            r: d.r,
+            C_Fa: d.C_Fa,
+            C_Ma: d.C_Ma,
+            sigma: d.sigma,
+            a: d.a,
+            F_z0: d.F_z0,
+            c_psi: d.c_psi,
+            c_phi: d.c_phi,
+            k_v: d.k_v,
+            k_psi: d.k_psi,
+            k_phi: d.k_phi,
+            tau1: d.tau1,
+            zeta_n: d.zeta_n,
+            V: d.V,
+            k: d.k,
+            c: d.c,
             b: 0.0,
         }
     }
@@ -201,35 +206,9 @@ impl GearParams {
         ]
     }
 
-    /// The names of every parameter, in docs/model.md's order.
-    pub const NAMES: [&'static str; 26] = [
-        "I_psi_tot",
-        "m1",
-        "e",
-        "s",
-        "f_a",
-        "f_a1",
-        "I_phi",
-        "m_f",
-        "I_yb",
-        "r",
-        "C_Fa",
-        "C_Ma",
-        "sigma",
-        "a",
-        "F_z0",
-        "c_psi",
-        "c_phi",
-        "k_v",
-        "k_psi",
-        "k_phi",
-        "tau1",
-        "zeta_n",
-        "V",
-        "k",
-        "c",
-        "b",
-    ];
+    /// The names of every parameter, in docs/model.md's order: the compiled S2 layout's (the
+    /// spec's gear parameters, then k, c and b).
+    pub const NAMES: &'static [&'static str] = crate::gear::Fokker100S2Params::PARAM_NAMES;
 
     /// The value of the parameter called `name`, if there is one.
     pub fn get(&self, name: &str) -> Option<f64> {

@@ -1,9 +1,9 @@
 //! The built-in Fokker 100 gear with any device, derived at run time.
 //!
-//! The gear lives once, as the spec file `src/gear/fokker100-device.shimmy`: the lines of the
-//! compiled specs of [`crate::gear::compiled`] (docs/model.md, equations 6–10) with three slots,
-//! the model's name, the device's parameter declarations and the device between the ε node and
-//! the ground: `network psi to ground: spring(k_psi) + node(eps) + (DEVICE)`.
+//! The gear lives once, as the spec file `src/gear/fokker100-device.shimmy` (docs/model.md,
+//! equations 6–10), which the compiled layouts of [`crate::gear::compiled`] read too, with
+//! three slots, the model's name, the device's parameter declarations and the device between
+//! the ε node and the ground: `network psi to ground: spring(k_psi) + node(eps) + (DEVICE)`.
 //! [`fokker_spec_text`] fills them and [`fokker_spec_with`] parses the result with the one spec
 //! parser (`model_syntax`); [`fokker_spec`] declares a device expression's parameters with
 //! defaults by the first element that uses them (see [`device_default`]).
@@ -12,7 +12,7 @@
 //! first-order form, symbolic) and evaluates A(p) by interpreting the linear form; callers
 //! fetch A once per parameter set and run the solver's static-size code on it.
 
-use crate::gear::compiled::Fokker100S1Params;
+use crate::gear::compiled::{Fokker100S1Params, Fokker100S2Params};
 use crate::gear::model::{GearModel, ModelError, unknown_param};
 use model_spec::network::Device;
 use model_spec::runtime::{Bound, ParamError, check_bounded};
@@ -65,14 +65,14 @@ pub enum RuntimeGearError {
     Model(#[from] ModelError),
 }
 
-/// The default value of a device parameter first used by an element of kind `kind`:
-/// spring 1.85e5 N m/rad and damper 7.40e3 N m s/rad (the paper's default damper), inerter
-/// 318.71 kg m² (the paper's S2 optimum).
+/// The default value of a device parameter first used by an element of kind `kind`: the
+/// compiled layouts' defaults, spring 1.85e5 N m/rad and damper 7.40e3 N m s/rad (S1: the
+/// paper's default damper), inerter 318.71 kg m² (S2: the paper's S2 optimum).
 pub fn device_default(kind: &Device) -> f64 {
     match kind {
-        Device::Spring(_) => 1.85e5,
-        Device::Damper(_) => 7.40e3,
-        _ => 318.71,
+        Device::Spring(_) => Fokker100S1Params::default().k,
+        Device::Damper(_) => Fokker100S1Params::default().c,
+        _ => Fokker100S2Params::default().b,
     }
 }
 
@@ -120,10 +120,16 @@ pub fn element_using(d: &Device, param: &str) -> Option<Device> {
 /// `params` entries, each ending with `,`, e.g. `k = 1.0e5 nonnegative,`) and the device
 /// expression `device` between ε and the ground.
 pub fn fokker_spec_text(name: &str, device_params: &str, device: &str) -> String {
-    FOKKER100_TEMPLATE
-        .replacen("@NAME@", name, 1)
-        .replacen("@DEVICE_PARAMS@", device_params, 1)
-        .replacen("@DEVICE@", device, 1)
+    let slots = [
+        ("NAME", name),
+        ("DEVICE_PARAMS", device_params),
+        ("DEVICE", device),
+    ];
+    model_syntax::include::fill(FOKKER100_TEMPLATE, &slots)
+        // The compiled layouts fill the same slots of the same file, so a missing or extra
+        // slot is a compile error of this crate, never a run-time one.
+        .expect("the template has exactly these slots")
+        .text
 }
 
 /// [`fokker_spec_text`] parsed by the spec parser (not yet derived).
