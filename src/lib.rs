@@ -9,11 +9,14 @@
 //!   study, on any gear model (through the solver);
 //! - [`report`]: tables, CSV and SVG figures from plain data;
 //! - [`cli`]: the `shimmy` command line;
-//! - [`search`]: the structure search over device networks.
+//! - [`search`]: the structure search over device networks;
+//! - [`progress`]: the hook through which long runs report how far they are (the CLI draws
+//!   it on a terminal).
 #![warn(missing_docs)]
 
 pub mod cli;
 pub mod gear;
+pub mod progress;
 pub mod report;
 pub mod search;
 pub mod study;

@@ -219,7 +219,9 @@ pub fn calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError>
     if let Some(n) = a.global {
         settings.least_squares = calibration::global_settings(n).map_err(CliError::from)?;
     }
-    let c = calibration::calibrate(&start, &exp, &settings).map_err(CliError::from)?;
+    let bar = super::progress::Bar::new(a.quiet);
+    let c = calibration::calibrate_with(&start, &exp, &settings, &bar).map_err(CliError::from)?;
+    drop(bar);
     let fits_json = |fits: &[calibration::Fit]| {
         fits.iter()
             .map(|f| json!({"target": f.label, "paper": f.paper, "ours": f.ours, "misfit_half_units": f.misfit}))

@@ -11,6 +11,7 @@ pub mod model_commands;
 pub mod options;
 pub mod output;
 pub mod params_io;
+pub mod progress;
 pub mod reproduce;
 pub mod robust;
 pub mod search;
@@ -247,6 +248,9 @@ pub struct CalibrateArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// No progress bar on stderr (there is none either when stderr is not a terminal).
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// clap's rendered usage error as the one line every `shimmy` error is: its error line and

@@ -5,9 +5,11 @@
 //! single-speed optimiser (`crate::study::device_opt`) are all in [`resolve`] and
 //! `single_speed`, so that they can be re-pointed in one place.
 
+use super::progress::Bar;
 use crate::cli::{LayoutArg, ParamArgs};
 use crate::gear::model::GearModel;
 use crate::gear::{self, GearParams, Layout};
+use crate::progress::Progress;
 use crate::study::experiment::Experiment;
 use crate::study::paper::{self, Case};
 use crate::study::robust::objective::{Context, evaluate};
@@ -15,13 +17,10 @@ use crate::study::robust::optimise::{Bounded, RobustOptimum, RobustStatus, robus
 use crate::study::robust::report::{self, Compared};
 use crate::study::robust::{RobustError, RobustSettings};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use model_spec::network::Device;
 use serde_json::json;
-use std::cell::Cell;
-use std::io::{IsTerminal, Write};
+use std::io::Write;
 use std::path::PathBuf;
-use std::time::Instant;
 
 /// `shimmy robust`.
 #[derive(Debug, Args)]
@@ -290,51 +289,6 @@ fn seed_of_padded(m: &dyn GearModel, vary: &[Bounded]) -> Option<Vec<f64>> {
     x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
-/// A progress spinner on stderr, shown once a run has lasted a second (never with `quiet`
-/// or when stderr is not a terminal).
-struct Progress {
-    bar: ProgressBar,
-    start: Instant,
-    shown: Cell<bool>,
-    enabled: bool,
-}
-
-impl Progress {
-    fn new(quiet: bool) -> Self {
-        let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
-        if let Ok(style) =
-            ProgressStyle::with_template("{spinner} {msg} {pos} evaluations ({elapsed})")
-        {
-            bar.set_style(style);
-        }
-        Progress {
-            bar,
-            start: Instant::now(),
-            shown: Cell::new(false),
-            enabled: !quiet && std::io::stderr().is_terminal(),
-        }
-    }
-
-    fn message(&self, msg: &str) {
-        self.bar.set_message(msg.to_string());
-        self.tick(self.bar.position() as usize);
-    }
-
-    fn tick(&self, n: usize) {
-        if self.enabled && !self.shown.get() && self.start.elapsed().as_secs_f64() > 1.0 {
-            self.bar.set_draw_target(ProgressDrawTarget::stderr());
-            self.shown.set(true);
-        }
-        self.bar.set_position(n as u64);
-    }
-}
-
-impl Drop for Progress {
-    fn drop(&mut self) {
-        self.bar.finish_and_clear();
-    }
-}
-
 /// A compared device: key, label, model, damper parameters.
 type Entry = (String, String, Box<dyn GearModel>, Vec<String>);
 
@@ -361,13 +315,14 @@ pub fn run(a: &RobustArgs, out: &mut dyn Write) -> Result<(), RobustError> {
             model: r.model.name(),
             name: "V".into(),
         })?;
-    let progress = Progress::new(a.quiet);
-    progress.message("default device");
+    // The study's stages on a spinner (counted in evaluations: the budget is not known).
+    let progress = Bar::new(a.quiet);
+    progress.start("default device", 0);
     let default_model = preset_with(Layout::Default, Case::Default, &r.gear)?;
     let ctx = Context::new(default_model.as_ref(), design, &r.experiment, &settings)?;
 
     // The compared devices, each judged by the same constraints (c is their damper).
-    progress.message("single-speed optima");
+    progress.start("single-speed optima", 0);
     let c = ["c".to_string()];
     let mut compared: Vec<Entry> = vec![
         (
@@ -440,8 +395,8 @@ pub fn run(a: &RobustArgs, out: &mut dyn Write) -> Result<(), RobustError> {
         })
         .collect();
 
-    progress.message("robust optimisation");
-    let tick = |n: usize| progress.tick(n);
+    progress.start("robust optimisation", 0);
+    let tick = |n: usize| progress.update(n as u64);
     let optimum = robust_optimise(r.model.as_ref(), &r.vary, &r.dampers, &seeds, &ctx, &tick)?;
     drop(progress);
 

@@ -6,20 +6,16 @@ use super::options::{CliError, experiment};
 use super::params_io;
 use crate::gear::model::GearModel;
 use crate::gear::runtime::RuntimeGear;
-use crate::search::network::{NetworkResult, NetworkStatus, optimise_network};
+use crate::search::network::{NetworkResult, NetworkStatus};
 use crate::search::networks;
 use crate::search::rank::{Ranking, pareto, rank};
 use crate::search::settings::{SearchError, SearchSettings, Shard};
 use crate::search::store::{self, Manifest};
 use crate::study::{self, paper};
 use clap::{Args, Subcommand};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use model_spec::series_parallel::Net;
-use rayon::prelude::*;
 use serde_json::json;
-use std::io::{IsTerminal, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 
 /// `shimmy search`.
 #[derive(Debug, Args)]
@@ -212,67 +208,6 @@ pub fn settings(a: &SearchArgs) -> Result<(SearchSettings, Manifest), CliError> 
     Ok((s, manifest))
 }
 
-/// Runs the networks of `settings`'s shard not in `done`, appending each result to `file`;
-/// returns the new results in enumeration order.
-pub fn run_networks(
-    settings: &SearchSettings,
-    experiment: &crate::study::experiment::Experiment,
-    done: &[NetworkResult],
-    file: &mut std::fs::File,
-    jobs: Option<usize>,
-    progress: bool,
-) -> Result<Vec<NetworkResult>, CliError> {
-    let nets = networks(settings.max_elements);
-    let todo: Vec<(usize, &Net)> = nets
-        .iter()
-        .enumerate()
-        .filter(|(i, n)| settings.shard.contains(*i) && !done.iter().any(|d| d.key == n.key()))
-        .collect();
-    let bar = ProgressBar::new(todo.len() as u64);
-    if progress {
-        bar.set_draw_target(ProgressDrawTarget::stderr());
-        bar.set_style(
-            ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} networks  {elapsed} elapsed, ETA {eta}  {msg}",
-            )
-            .expect("a valid template"),
-        );
-    } else {
-        bar.set_draw_target(ProgressDrawTarget::hidden());
-    }
-    let sink = Mutex::new((file, None::<std::io::Error>));
-    let work = || -> Vec<NetworkResult> {
-        todo.par_iter()
-            .map(|(i, net)| {
-                let r = optimise_network(*i, net, settings, experiment);
-                let mut guard = sink.lock().expect("no writer panicked");
-                if guard.1.is_none()
-                    && let Err(e) = store::append(guard.0, &r)
-                {
-                    guard.1 = Some(e);
-                }
-                bar.set_message(r.key.clone());
-                bar.inc(1);
-                r
-            })
-            .collect()
-    };
-    let mut results = match jobs {
-        Some(j) => rayon::ThreadPoolBuilder::new()
-            .num_threads(j)
-            .build()
-            .map_err(CliError::msg)?
-            .install(work),
-        None => work(),
-    };
-    bar.finish_and_clear();
-    if let Some(e) = sink.into_inner().expect("no writer panicked").1 {
-        return Err(CliError(format!("writing {}: {e}", store::RESULTS_FILE)));
-    }
-    results.sort_by_key(|r| r.index);
-    Ok(results)
-}
-
 /// `shimmy search`.
 pub fn run(a: &SearchArgs, out: &mut dyn Write) -> Result<(), CliError> {
     if let Some(SearchCommand::Merge(m)) = &a.merge {
@@ -281,8 +216,10 @@ pub fn run(a: &SearchArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let (settings, manifest) = settings(a)?;
     let exp = experiment(&a.params)?;
     let (done, mut file) = store::prepare(&a.out, &manifest, a.resume).map_err(search_err)?;
-    let progress = !a.quiet && std::io::stderr().is_terminal();
-    let new = run_networks(&settings, &exp, &done, &mut file, a.jobs, progress)?;
+    let bar = super::progress::Bar::new(a.quiet);
+    let new = crate::search::run_networks(&settings, &exp, &done, &mut file, a.jobs, &bar)
+        .map_err(search_err)?;
+    drop(bar);
     let mut all: Vec<NetworkResult> = done.into_iter().chain(new).collect();
     all.sort_by_key(|r| r.index);
     finish(&a.out, &manifest, &all, a.json, out)

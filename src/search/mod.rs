@@ -41,11 +41,13 @@ pub mod figures;
 pub mod mode_cap;
 pub mod network;
 pub mod rank;
+pub mod run;
 pub mod settings;
 pub mod store;
 
 pub use network::{NetworkResult, NetworkStatus, optimise_network};
 pub use rank::{Ranking, pareto, rank};
+pub use run::run_networks;
 pub use settings::{SearchError, SearchSettings, Shard};
 
 /// Every canonical network of 1…`max` elements, in enumeration order (all sizes in order).

@@ -174,6 +174,12 @@ pub enum SearchError {
         /// What differs.
         why: String,
     },
+    /// Appending a result to the store failed.
+    #[error("writing {}: {source}", super::store::RESULTS_FILE)]
+    Append {
+        /// What the system said.
+        source: std::io::Error,
+    },
     /// Reading or writing failed.
     #[error("{path}: {source}")]
     Io {

@@ -15,6 +15,7 @@
 //! (`solver::optimise::least_squares`).
 
 use crate::gear::{GearParams, Layout};
+use crate::progress::{Progress, Silent};
 use crate::study::experiment::Experiment;
 use crate::study::paper::{self, Case, Reported};
 use solver::optimise::{
@@ -377,6 +378,10 @@ struct TargetResiduals<'a> {
     unknowns: &'a [Unknown],
     targets: &'a [Target],
     experiment: &'a Experiment,
+    /// Residual evaluations so far, reported to `progress` out of `budget`.
+    evaluations: u64,
+    budget: u64,
+    progress: &'a dyn Progress,
 }
 
 impl TargetResiduals<'_> {
@@ -395,6 +400,9 @@ impl Residuals for TargetResiduals<'_> {
     }
 
     fn residuals(&mut self, x: &[f64], r: &mut [f64]) {
+        self.evaluations += 1;
+        // The optimiser may pass its budget by one Jacobian; the bar stops at its end.
+        self.progress.update(self.evaluations.min(self.budget));
         let p = self.params(x);
         // The band reference belongs to the nominal gear p: resolved once for all targets. A
         // rejected parameter set is infinitely far from every target.
@@ -414,6 +422,18 @@ pub fn calibrate(
     experiment: &Experiment,
     settings: &CalibrationSettings,
 ) -> Result<Calibration, CalibrationError> {
+    calibrate_with(start, experiment, settings, &Silent)
+}
+
+/// [`calibrate`], reporting to `progress` one stage, `"calibration"`, whose units are residual
+/// evaluations out of the least-squares budget (`max_evaluations`, by default 100 (2N + 1)
+/// for N unknowns; the global start's evaluations count against it).
+pub fn calibrate_with(
+    start: &GearParams,
+    experiment: &Experiment,
+    settings: &CalibrationSettings,
+    progress: &dyn Progress,
+) -> Result<Calibration, CalibrationError> {
     let mut x0 = Vec::new();
     let mut vars = Vec::new();
     for u in &settings.unknowns {
@@ -432,11 +452,20 @@ pub fn calibrate(
         vars.push(Variable::log(u.name, u.lower, u.upper));
     }
     let space = Space::new(vars)?;
+    let n = settings.unknowns.len();
+    let budget = settings
+        .least_squares
+        .max_evaluations
+        .unwrap_or(100 * (2 * n + 1)) as u64;
+    progress.start("calibration", budget);
     let mut res = TargetResiduals {
         start: *start,
         unknowns: &settings.unknowns,
         targets: &settings.targets,
         experiment,
+        evaluations: 0,
+        budget,
+        progress,
     };
     let r = optimise::least_squares(&mut res, &space, &x0, &settings.least_squares)?;
     let params = res.params(&r.x);
