@@ -114,9 +114,6 @@ pub struct GearParams {
     pub b: f64,
 }
 
-// `values` lists 26 parameters: the spec must have as many.
-const _: () = assert!(GearParams::NAMES.len() == 26);
-
 impl Default for GearParams {
     /// The spec's defaults (`src/gear/fokker100-device.shimmy`: docs/model.md's Table 1 and
     /// the shipped identified set `data/identified.json`, see PARAMETERS.md) with the default
@@ -208,7 +205,18 @@ impl GearParams {
 
     /// The names of every parameter, in docs/model.md's order: the compiled S2 layout's (the
     /// spec's gear parameters, then k, c and b).
-    pub const NAMES: &'static [&'static str] = crate::gear::Fokker100S2Params::PARAM_NAMES;
+    pub const NAMES: [&'static str; 26] = {
+        let spec = crate::gear::Fokker100S2Params::PARAM_NAMES;
+        // A spec with another count of parameters fails to compile here.
+        assert!(spec.len() == 26);
+        let mut names = [""; 26];
+        let mut i = 0;
+        while i < 26 {
+            names[i] = spec[i];
+            i += 1;
+        }
+        names
+    };
 
     /// The value of the parameter called `name`, if there is one.
     pub fn get(&self, name: &str) -> Option<f64> {
