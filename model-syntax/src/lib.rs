@@ -22,7 +22,7 @@
 //! derives it, [`text`] reads spec text (tokenised by proc-macro2 with `span-locations`, which
 //! gives every token its line and column), [`device`] reads a device expression on its own
 //! (the network grammar after `network A to B:`, e.g. a command line's `--device`),
-//! [`diagnostic`] renders located errors, [`include`] fills a spec file's slots (`@NAME@`) and
+//! [`diagnostic`] renders located errors, [`mod@include`] fills a spec file's slots (`@NAME@`) and
 //! reads one into `model!` at compile time (`include "FILE" { SLOT { .. } }`). The
 //! macro's code generation lives in `model-macros`.
 #![warn(missing_docs)]
