@@ -271,7 +271,9 @@ impl SlotText {
 }
 
 /// Switches proc-macro2 to its own tokeniser while alive, so that text tokenised inside the
-/// macro keeps its lines and columns (the compiler's would all be the call site's).
+/// macro keeps its lines and columns (the compiler's would all be the call site's). It uses
+/// `proc_macro2::fallback::force`, public but hidden from proc-macro2's docs (Cargo.lock pins
+/// the version); only plain data (the spec and its locations) leaves the guarded region.
 struct Fallback;
 
 impl Fallback {
