@@ -41,7 +41,8 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use serde::de::IgnoredAny;
+use serde::de::{Deserialize, Deserializer, MapAccess, Visitor};
+use serde_json::value::RawValue;
 use toml::de::{DeTable, DeValue};
 
 /// An ordered list of `(name, value)` pairs, in the order they were given.
@@ -279,8 +280,8 @@ pub fn parse_str<K: AsRef<str>>(
         check_known(&entry.name, known, || file.location(entry.key_offset))?;
         let location = || file.location(entry.value_offset);
         let value = match entry.value {
-            RawValue::Number(raw) => finite_number(&raw, &entry.name, location)?,
-            RawValue::Other(found) => {
+            FileValue::Number(raw) => finite_number(&raw, &entry.name, location)?,
+            FileValue::Other(found) => {
                 return Err(ParamsError::NotANumber {
                     location: location(),
                     name: entry.name,
@@ -477,6 +478,13 @@ impl SourceText<'_> {
         }
     }
 
+    /// Byte offset of `part`, a slice of the text (as serde_json's raw values are).
+    fn offset_in(&self, part: &str) -> usize {
+        let offset = (part.as_ptr() as usize).wrapping_sub(self.text.as_ptr() as usize);
+        debug_assert!(offset <= self.text.len(), "a slice of the file's text");
+        offset.min(self.text.len())
+    }
+
     /// Byte offset of a 1-based line and 1-based byte column (serde_json's positions).
     fn offset_of(&self, line: usize, byte_column: usize) -> usize {
         let line_start: usize = self
@@ -506,7 +514,7 @@ impl RawNumber {
     }
 }
 
-enum RawValue {
+enum FileValue {
     Number(RawNumber),
     /// Not a number: what it is, with an article ("a string").
     Other(String),
@@ -524,7 +532,7 @@ struct Entry {
     name: String,
     key_offset: usize,
     value_offset: usize,
-    value: RawValue,
+    value: FileValue,
 }
 
 /// A parser message on one line.
@@ -561,16 +569,16 @@ fn toml_entries(file: &SourceText<'_>) -> Result<Entries, ParamsError> {
             key_offset: key.span().start,
             value_offset: value.span().start,
             value: match value.get_ref() {
-                DeValue::Float(f) => RawValue::Number(RawNumber::Decimal(f.as_str().to_string())),
-                DeValue::Integer(i) => RawValue::Number(RawNumber::Integer {
+                DeValue::Float(f) => FileValue::Number(RawNumber::Decimal(f.as_str().to_string())),
+                DeValue::Integer(i) => FileValue::Number(RawNumber::Integer {
                     digits: i.as_str().to_string(),
                     radix: i.radix(),
                 }),
-                DeValue::String(_) => RawValue::Other("a string".into()),
-                DeValue::Boolean(_) => RawValue::Other("a boolean".into()),
-                DeValue::Datetime(_) => RawValue::Other("a date-time".into()),
-                DeValue::Array(_) => RawValue::Other("an array".into()),
-                DeValue::Table(_) => RawValue::Other("a table".into()),
+                DeValue::String(_) => FileValue::Other("a string".into()),
+                DeValue::Boolean(_) => FileValue::Other("a boolean".into()),
+                DeValue::Datetime(_) => FileValue::Other("a date-time".into()),
+                DeValue::Array(_) => FileValue::Other("an array".into()),
+                DeValue::Table(_) => FileValue::Other("a table".into()),
             },
         })
         .collect();
@@ -612,9 +620,11 @@ fn toml_duplicate(
 }
 
 fn json_entries(file: &SourceText<'_>) -> Result<Entries, ParamsError> {
-    // serde_json checks the syntax and gives its position; `IgnoredAny` does not convert numbers,
-    // so an out-of-range number like 1e400 reaches our own check as "not finite".
-    serde_json::from_str::<IgnoredAny>(file.text).map_err(|e| {
+    // serde_json checks the syntax and gives its position. The document is read as raw values:
+    // serde_json converts no number (so an out-of-range number like 1e400 reaches our own check
+    // as "not finite"), and every raw value is a slice of `file.text`, so its offset is where
+    // the parser found it.
+    let root: &RawValue = serde_json::from_str(file.text).map_err(|e| {
         let offset = file.offset_of(e.line(), e.column());
         let message = e.to_string();
         // serde_json appends " at line L column C"; our prefix already says where.
@@ -624,57 +634,46 @@ fn json_entries(file: &SourceText<'_>) -> Result<Entries, ParamsError> {
         };
         file.malformed(Format::Json, offset, one_line(&message))
     })?;
-    let mut scanner = JsonScanner {
-        bytes: file.text.as_bytes(),
-        pos: 0,
-    };
-    scanner.skip_blanks();
-    let root_offset = scanner.pos;
-    let Some(root) = scanner.object() else {
+    let Some(root_members) = json_members(root) else {
         return Err(ParamsError::NotATable {
-            location: file.location(root_offset),
-            found: json_kind(file.text.as_bytes().get(root_offset).copied()).to_string(),
+            location: file.location(file.offset_in(root.get())),
+            found: json_kind(root).to_string(),
         });
     };
-    let mut tables = root.iter().filter(|e| e.key == PARAMS_TABLE);
+    let root_members = json_named(file, root_members)?;
+    let mut tables = root_members.iter().filter(|m| m.key == PARAMS_TABLE);
     let params = tables.next();
-    // serde_json (and most readers) would keep the last of two `params` objects silently.
+    // serde_json's maps (and most readers) would keep the last of two `params` objects silently.
     if let (Some(first), Some(second)) = (params, tables.next()) {
         return Err(ParamsError::Duplicate {
-            location: file.location(second.key_start),
+            location: file.location(second.key_offset),
             name: PARAMS_TABLE.to_string(),
-            first: file.location(first.key_start),
+            first: file.location(first.key_offset),
         });
     }
-    let params = params.filter(|e| e.is_object);
+    let params = params.and_then(|p| json_members(p.value));
     let (members, outside) = match params {
-        Some(p) => {
-            let mut inner = JsonScanner {
-                bytes: file.text.as_bytes(),
-                pos: p.value_start,
-            };
-            let outside = root
+        Some(inner) => {
+            let outside = root_members
                 .iter()
                 .filter(|m| m.key != PARAMS_TABLE)
-                .map(|m| (m.key.clone(), m.key_start))
+                .map(|m| (m.key.clone(), m.key_offset))
                 .collect();
-            (inner.object().unwrap_or_default(), outside)
+            (json_named(file, inner)?, outside)
         }
-        None => (root, Vec::new()),
+        None => (root_members, Vec::new()),
     };
     let entries = members
         .into_iter()
         .map(|m| {
-            let raw = &file.text[m.value_start..m.value_end];
-            let first = raw.as_bytes().first().copied();
-            let value = match json_kind(first) {
-                "a number" => RawValue::Number(RawNumber::Decimal(raw.to_string())),
-                other => RawValue::Other(other.to_string()),
+            let value = match json_kind(m.value) {
+                "a number" => FileValue::Number(RawNumber::Decimal(m.value.get().to_string())),
+                other => FileValue::Other(other.to_string()),
             };
             Entry {
                 name: m.key,
-                key_offset: m.key_start,
-                value_offset: m.value_start,
+                key_offset: m.key_offset,
+                value_offset: file.offset_in(m.value.get()),
                 value,
             }
         })
@@ -682,9 +681,72 @@ fn json_entries(file: &SourceText<'_>) -> Result<Entries, ParamsError> {
     Ok(Entries { entries, outside })
 }
 
-/// The kind of a JSON value from its first byte, with an article.
-fn json_kind(first: Option<u8>) -> &'static str {
-    match first {
+/// The members of a JSON object as written: every one in order, duplicates kept (a map would
+/// keep only the last), keys and values as raw slices of the document.
+struct JsonMembers<'a>(Vec<(&'a RawValue, &'a RawValue)>);
+
+impl<'de> Deserialize<'de> for JsonMembers<'de> {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Members;
+        impl<'de> Visitor<'de> for Members {
+            type Value = JsonMembers<'de>;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("an object")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+                let mut members = Vec::new();
+                while let Some(member) = map.next_entry()? {
+                    members.push(member);
+                }
+                Ok(JsonMembers(members))
+            }
+        }
+        deserializer.deserialize_map(Members)
+    }
+}
+
+/// The members of `value` if it is an object (`None` otherwise).
+fn json_members(value: &RawValue) -> Option<Vec<(&RawValue, &RawValue)>> {
+    if json_kind(value) != "an object" {
+        return None;
+    }
+    // The slice is valid JSON already, so an object always reads.
+    serde_json::from_str::<JsonMembers<'_>>(value.get())
+        .ok()
+        .map(|m| m.0)
+}
+
+/// One member of a JSON object: its key (unescaped) and where it is.
+struct JsonMember<'a> {
+    key: String,
+    key_offset: usize,
+    value: &'a RawValue,
+}
+
+/// The members with their keys unescaped and located.
+fn json_named<'a>(
+    file: &SourceText<'_>,
+    members: Vec<(&'a RawValue, &'a RawValue)>,
+) -> Result<Vec<JsonMember<'a>>, ParamsError> {
+    members
+        .into_iter()
+        .map(|(key, value)| {
+            let key_offset = file.offset_in(key.get());
+            let key = serde_json::from_str::<String>(key.get())
+                .map_err(|e| file.malformed(Format::Json, key_offset, one_line(&e.to_string())))?;
+            Ok(JsonMember {
+                key,
+                key_offset,
+                value,
+            })
+        })
+        .collect()
+}
+
+/// The kind of a JSON value (already checked by serde_json) from its first character, with an
+/// article.
+fn json_kind(value: &RawValue) -> &'static str {
+    match value.get().as_bytes().first() {
         Some(b'"') => "a string",
         Some(b'{') => "an object",
         Some(b'[') => "an array",
@@ -692,130 +754,5 @@ fn json_kind(first: Option<u8>) -> &'static str {
         Some(b'n') => "null",
         Some(_) => "a number",
         None => "nothing",
-    }
-}
-
-/// One member of a JSON object: its key (unescaped) and byte ranges.
-struct JsonMember {
-    key: String,
-    key_start: usize,
-    value_start: usize,
-    value_end: usize,
-    is_object: bool,
-}
-
-/// A minimal scanner over JSON text that serde_json has already accepted: it only finds where
-/// members and values start and end (serde_json gives no positions for valid documents).
-struct JsonScanner<'a> {
-    bytes: &'a [u8],
-    pos: usize,
-}
-
-impl JsonScanner<'_> {
-    fn skip_blanks(&mut self) {
-        while self
-            .bytes
-            .get(self.pos)
-            .is_some_and(|b| b.is_ascii_whitespace())
-        {
-            self.pos += 1;
-        }
-    }
-
-    fn peek(&self) -> Option<u8> {
-        self.bytes.get(self.pos).copied()
-    }
-
-    /// Members of the object starting at `pos`, or `None` if no object starts there.
-    fn object(&mut self) -> Option<Vec<JsonMember>> {
-        if self.peek() != Some(b'{') {
-            return None;
-        }
-        self.pos += 1;
-        let mut members = Vec::new();
-        loop {
-            self.skip_blanks();
-            match self.peek()? {
-                b'}' => {
-                    self.pos += 1;
-                    return Some(members);
-                }
-                b',' => self.pos += 1,
-                b'"' => {
-                    let key_start = self.pos;
-                    self.skip_string()?;
-                    let key = serde_json::from_slice(&self.bytes[key_start..self.pos]).ok()?;
-                    self.skip_blanks();
-                    if self.peek()? != b':' {
-                        return None;
-                    }
-                    self.pos += 1;
-                    self.skip_blanks();
-                    let value_start = self.pos;
-                    let is_object = self.peek()? == b'{';
-                    self.skip_value()?;
-                    members.push(JsonMember {
-                        key,
-                        key_start,
-                        value_start,
-                        value_end: self.pos,
-                        is_object,
-                    });
-                }
-                _ => return None,
-            }
-        }
-    }
-
-    /// Skips a string starting at its opening quote.
-    fn skip_string(&mut self) -> Option<()> {
-        self.pos += 1;
-        loop {
-            match self.peek()? {
-                b'\\' => self.pos += 2,
-                b'"' => {
-                    self.pos += 1;
-                    return Some(());
-                }
-                _ => self.pos += 1,
-            }
-        }
-    }
-
-    /// Skips any value: strings, nested containers, or a scalar up to its delimiter.
-    fn skip_value(&mut self) -> Option<()> {
-        match self.peek()? {
-            b'"' => self.skip_string(),
-            b'{' | b'[' => {
-                let mut depth = 0usize;
-                loop {
-                    match self.peek()? {
-                        b'"' => {
-                            self.skip_string()?;
-                            continue;
-                        }
-                        b'{' | b'[' => depth += 1,
-                        b'}' | b']' => {
-                            depth -= 1;
-                            if depth == 0 {
-                                self.pos += 1;
-                                return Some(());
-                            }
-                        }
-                        _ => {}
-                    }
-                    self.pos += 1;
-                }
-            }
-            _ => {
-                while self
-                    .peek()
-                    .is_some_and(|b| !matches!(b, b',' | b'}' | b']') && !b.is_ascii_whitespace())
-                {
-                    self.pos += 1;
-                }
-                Some(())
-            }
-        }
     }
 }
