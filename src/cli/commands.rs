@@ -15,15 +15,14 @@
 //! found no feasible device (INFEASIBLE on the first line).
 
 use super::model_commands::{diverging_wording, simulate_model};
-pub use super::options::{CliError, experiment, gear_params, layout, layout_device};
+pub use super::options::{CliError, experiment, gear_params, layout_device};
 use super::options::{
-    apply_param_args, check_step_budget, checked_layout_model, layout_base, layout_model,
-    min_damping, parse_vary, second_peak_bound, speed_range, t_settle_max,
+    apply_param_args, check_step_budget, check_vary, checked_layout_model, layout_base,
+    layout_model, min_damping, second_peak_bound, t_settle_max,
 };
 pub use super::output::num;
 use super::output::{
-    OptimumView, StageRow, constraints_text, print_json, report_optimum, report_stability,
-    stage_rows, write_line,
+    FlatDevice, OptimiseReport, StabilityReport, Subject, Values, print_json, write_line,
 };
 
 use super::{CalibrateArgs, Command, OptimiseArgs, ParamArgs, SimulateArgs, StabilityArgs};
@@ -35,7 +34,7 @@ use crate::study;
 use crate::study::calibration::{self, CalibrationSettings};
 use crate::study::device_opt::{self, DeviceOptSettings};
 use crate::study::paper::Case;
-use serde_json::json;
+use serde::Serialize;
 use std::io::Write;
 
 /// Runs one subcommand, writing its output to `out`.
@@ -60,19 +59,31 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
     if let Some(expr) = &a.device {
         let m = device_model(expr, &a.params)?;
         let base = RuntimeGear::new(expr)?;
-        let keys = json!({
-            "layout": "device",
-            "expression": m.expression(),
-            "device": device_json(&m),
-            "k": m.get("k"), "c": m.get("c"), "b": m.get("b"),
-        });
-        return simulate_model(a, &m, &base, keys, &device_line(&m), " rad", out);
+        let device = device_values(&m);
+        let subject = Subject {
+            expression: Some(m.expression().to_string()),
+            flat: Some(FlatDevice {
+                k: m.get("k"),
+                c: m.get("c"),
+                b: m.get("b"),
+            }),
+            device: Some(device),
+            ..Subject::layout("device")
+        };
+        return simulate_model(a, &m, &base, subject, &device_line(&m), " rad", out);
     }
-    let layout = layout(a.layout);
+    let layout = a.layout;
     let p = gear_params(&a.params, layout)?;
     let model = layout_model(&p, layout)?;
     let b = if layout.has_inerter() { p.b } else { 0.0 };
-    let keys = json!({ "layout": layout.name(), "k": p.k, "c": p.c, "b": b });
+    let subject = Subject {
+        flat: Some(FlatDevice {
+            k: Some(p.k),
+            c: Some(p.c),
+            b: Some(b),
+        }),
+        ..Subject::layout(layout.name())
+    };
     let header = format!(
         "layout {layout}: k = {:.4e}, c = {:.4e}{}",
         p.k,
@@ -87,7 +98,7 @@ pub fn simulate(a: &SimulateArgs, out: &mut dyn Write) -> Result<(), CliError> {
         a,
         model.as_ref(),
         layout_base(layout).as_ref(),
-        keys,
+        subject,
         &header,
         " rad",
         out,
@@ -106,7 +117,7 @@ pub fn optimise(a: &OptimiseArgs, out: &mut dyn Write) -> Result<(), CliError> {
     }
     let layout = match (&a.device, a.layout) {
         (Some(expr), _) => return optimise_device_expr(a, expr, out),
-        (None, Some(l)) => layout(l),
+        (None, Some(l)) => l,
         (None, None) => return Err(CliError::Usage("give --layout or --device".into())),
     };
     if layout == Layout::Default {
@@ -130,7 +141,7 @@ pub fn optimise(a: &OptimiseArgs, out: &mut dyn Write) -> Result<(), CliError> {
         let p = study::paper_device(case).fitted_to(&gear);
         Ok(exp.psi(&p, layout)?.second_peak)
     };
-    let bound = second_peak_bound(a.second_peak.as_deref(), Some(&paper))?;
+    let bound = second_peak_bound(a.second_peak, Some(&paper))?;
     let settings = DeviceOptSettings {
         t_settle_max: t_max,
         second_peak_max: bound,
@@ -146,35 +157,31 @@ pub fn optimise(a: &OptimiseArgs, out: &mut dyn Write) -> Result<(), CliError> {
         }
         v
     };
-    report_optimum(
-        out,
-        a.json,
-        json!({ "layout": layout.name() }),
-        &OptimumView {
-            label: layout.name().to_string(),
-            unit: " rad",
-            flat_device: true,
-            values: values(&r.device),
-            metrics: &r.metrics,
-            feasible: r.feasible,
-            evaluations: r.evaluations,
-            stages: r
-                .stages
-                .iter()
-                .map(|s| StageRow {
-                    name: s.name,
-                    values: values(&s.device),
-                    psi_peak: s.psi_peak,
-                    max_violation: s.max_violation,
-                    evaluations: s.evaluations,
-                    status: s.status.clone(),
-                })
-                .collect(),
-            constraints: constraints_text(a.t_settle_max, bound),
-            bound,
-            t_settle_max: a.t_settle_max,
-        },
+    let stages = r
+        .stages
+        .iter()
+        .map(|s| device_opt::NamedStage {
+            name: s.name,
+            values: values(&s.device),
+            psi_peak: s.psi_peak,
+            max_violation: s.max_violation,
+            evaluations: s.evaluations,
+            status: s.status.clone(),
+        })
+        .collect();
+    OptimiseReport::new(
+        Subject::layout(layout.name()),
+        layout.name().to_string(),
+        Values(values(&r.device)),
+        &r.metrics,
+        r.feasible,
+        r.evaluations,
+        stages,
+        a.t_settle_max,
+        bound,
+        true,
     )
+    .print(out, a.json)
 }
 
 /// `shimmy stability`.
@@ -185,9 +192,9 @@ pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<(), CliError>
     if let Some(expr) = &a.device {
         return stability_device(a, expr, out);
     }
-    let layout = layout(a.layout);
+    let layout = a.layout;
     let gear = gear_params(&a.params, layout)?;
-    let range = speed_range(&a.speed_range)?;
+    let range = (a.speed_range.lo, a.speed_range.hi);
     for (end, v) in [("lower", range.0), ("upper", range.1)] {
         checked_layout_model(
             &GearParams { V: v, ..gear },
@@ -200,15 +207,14 @@ pub fn stability(a: &StabilityArgs, out: &mut dyn Write) -> Result<(), CliError>
     let scan = study::stability_scan_of_margin(model.as_ref(), range, margin).map_err(|e| {
         diverging_wording(e.to_string(), model.as_ref(), layout_base(layout).as_ref())
     })?;
-    report_stability(
-        out,
-        a.json,
-        json!({ "layout": layout.name() }),
+    StabilityReport::new(
+        Subject::layout(layout.name()),
         layout.name(),
         gear.V,
         range,
-        &scan,
+        scan,
     )
+    .print(out, a.json)
 }
 
 /// `shimmy calibrate`.
@@ -220,26 +226,26 @@ pub fn calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError>
         settings.least_squares = calibration::global_settings(n).map_err(CliError::from)?;
     }
     let c = calibration::calibrate(&start, &exp, &settings).map_err(CliError::from)?;
-    let fits_json = |fits: &[calibration::Fit]| {
-        fits.iter()
-            .map(|f| json!({"target": f.label, "paper": f.paper, "ours": f.ours, "misfit_half_units": f.misfit}))
-            .collect::<Vec<_>>()
+    let report = CalibrateReport {
+        params: Values(
+            settings
+                .unknowns
+                .iter()
+                .map(|u| {
+                    let value = c.params.get(u.name).unwrap_or(f64::NAN);
+                    (u.name.to_string(), value)
+                })
+                .collect(),
+        ),
+        provenance: CALIBRATION_PROVENANCE,
+        status: c.status.clone(),
+        evaluations: c.evaluations,
+        total_squared_misfit_start: calibration::total_squared_misfit(&c.start_fits),
+        total_squared_misfit: calibration::total_squared_misfit(&c.fits),
+        fits: c.fits.iter().map(FitReport::of).collect(),
+        singular_values: c.singular_values.clone(),
+        start_fits: c.start_fits.iter().map(FitReport::of).collect(),
     };
-    let unknowns: serde_json::Map<String, serde_json::Value> = settings
-        .unknowns
-        .iter()
-        .map(|u| (u.name.to_string(), json!(c.params.get(u.name))))
-        .collect();
-    let report = json!({
-        "params": unknowns,
-        "provenance": "shimmy calibrate: bounded Levenberg-Marquardt (Clarabel QP steps) on the paper's reported numbers, misfits in half-units of each number's last printed digit",
-        "status": c.status,
-        "evaluations": c.evaluations,
-        "total_squared_misfit_start": calibration::total_squared_misfit(&c.start_fits),
-        "total_squared_misfit": calibration::total_squared_misfit(&c.fits),
-        "fits": fits_json(&c.fits),
-        "singular_values": c.singular_values,
-    });
     if let Some(path) = &a.write {
         let text = serde_json::to_string_pretty(&report).map_err(CliError::from)?;
         std::fs::write(path, text + "\n").map_err(|source| CliError::Write {
@@ -250,50 +256,102 @@ pub fn calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError>
     if a.json {
         return print_json(out, &report);
     }
-    write_line(
-        out,
-        &format!("{} ({} evaluations)", c.status, c.evaluations),
-    )?;
-    write_line(
-        out,
-        &format!(
-            "{:22} {:>10} {:>10} {:>8} {:>10} {:>8}",
-            "target", "paper", "start", "misfit", "fitted", "misfit"
-        ),
-    )?;
-    for (s, f) in c.start_fits.iter().zip(&c.fits) {
+    report.write_text(out)
+}
+
+/// What `calibrate --write` files say about themselves.
+const CALIBRATION_PROVENANCE: &str = "shimmy calibrate: bounded Levenberg-Marquardt (Clarabel QP steps) on the paper's reported numbers, misfits in half-units of each number's last printed digit";
+
+/// `shimmy calibrate`'s result, also the file `--write` writes (its `params` table is
+/// readable by `--params`; the other keys are its provenance and residuals).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CalibrateReport {
+    /// The identified unknowns, by name.
+    pub params: Values,
+    /// How they were identified.
+    pub provenance: &'static str,
+    /// The least-squares run's status, iterations and evaluations, as reported.
+    pub status: String,
+    /// Residual evaluations used.
+    pub evaluations: usize,
+    /// Σ misfit² at the start.
+    pub total_squared_misfit_start: f64,
+    /// Σ misfit² at the result.
+    pub total_squared_misfit: f64,
+    /// Every target's fit at the result.
+    pub fits: Vec<FitReport>,
+    /// Singular values of the residual Jacobian at the result (identifiability).
+    pub singular_values: Vec<f64>,
+    /// Every target's fit at the start (text only).
+    #[serde(skip)]
+    pub start_fits: Vec<FitReport>,
+}
+
+/// One target's fit in a [`CalibrateReport`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FitReport {
+    /// The target's label.
+    pub target: String,
+    /// The reported value.
+    pub paper: f64,
+    /// Ours (`None` if the model rejected the parameters).
+    pub ours: Option<f64>,
+    /// The misfit in half-units of the last printed digit.
+    pub misfit_half_units: Option<f64>,
+}
+
+impl FitReport {
+    fn of(f: &calibration::Fit) -> Self {
+        FitReport {
+            target: f.label.clone(),
+            paper: f.paper,
+            ours: f.ours,
+            misfit_half_units: f.misfit,
+        }
+    }
+}
+
+impl CalibrateReport {
+    /// The text output: the status, the table of fits (start and result), the total misfits
+    /// and the identified values.
+    pub fn write_text(&self, out: &mut dyn Write) -> Result<(), CliError> {
+        write_line(
+            out,
+            &format!("{} ({} evaluations)", self.status, self.evaluations),
+        )?;
         write_line(
             out,
             &format!(
-                "{:22} {:>10.5} {:>10.5} {:>+8.2} {:>10.5} {:>+8.2}",
-                f.label,
-                f.paper,
-                s.ours.unwrap_or(f64::NAN),
-                s.misfit.unwrap_or(f64::NAN),
-                f.ours.unwrap_or(f64::NAN),
-                f.misfit.unwrap_or(f64::NAN)
+                "{:22} {:>10} {:>10} {:>8} {:>10} {:>8}",
+                "target", "paper", "start", "misfit", "fitted", "misfit"
             ),
         )?;
-    }
-    write_line(
-        out,
-        &format!(
-            "total squared misfit: start {:.4}, fitted {:.4}",
-            calibration::total_squared_misfit(&c.start_fits),
-            calibration::total_squared_misfit(&c.fits)
-        ),
-    )?;
-    for u in &settings.unknowns {
+        for (s, f) in self.start_fits.iter().zip(&self.fits) {
+            write_line(
+                out,
+                &format!(
+                    "{:22} {:>10.5} {:>10.5} {:>+8.2} {:>10.5} {:>+8.2}",
+                    f.target,
+                    f.paper,
+                    s.ours.unwrap_or(f64::NAN),
+                    s.misfit_half_units.unwrap_or(f64::NAN),
+                    f.ours.unwrap_or(f64::NAN),
+                    f.misfit_half_units.unwrap_or(f64::NAN)
+                ),
+            )?;
+        }
         write_line(
             out,
             &format!(
-                "  {:10} {:.6e}",
-                u.name,
-                c.params.get(u.name).unwrap_or(f64::NAN)
+                "total squared misfit: start {:.4}, fitted {:.4}",
+                self.total_squared_misfit_start, self.total_squared_misfit
             ),
         )?;
+        for (name, value) in &self.params.0 {
+            write_line(out, &format!("  {name:10} {value:.6e}"))?;
+        }
+        Ok(())
     }
-    Ok(())
 }
 
 /// The built-in gear with device `expr`, its parameters from the spec's defaults,
@@ -304,14 +362,14 @@ pub fn device_model(expr: &str, args: &ParamArgs) -> Result<RuntimeGear, CliErro
     Ok(m)
 }
 
-/// The device's values by name, as a JSON object.
-fn device_json(m: &RuntimeGear) -> serde_json::Value {
-    let map: serde_json::Map<String, serde_json::Value> = m
-        .device_params()
-        .iter()
-        .map(|n| (n.clone(), json!(m.get(n))))
-        .collect();
-    serde_json::Value::Object(map)
+/// The device's values by name.
+fn device_values(m: &RuntimeGear) -> Values {
+    Values(
+        m.device_params()
+            .iter()
+            .map(|n| (n.clone(), m.get(n).unwrap_or(f64::NAN)))
+            .collect(),
+    )
 }
 
 fn device_line(m: &RuntimeGear) -> String {
@@ -329,7 +387,7 @@ fn optimise_device_expr(a: &OptimiseArgs, expr: &str, out: &mut dyn Write) -> Re
     check_step_budget(&m, &RuntimeGear::new(expr).map_err(CliError::from)?)?;
     let exp = experiment(&a.params)?;
     let t_max = t_settle_max(a.t_settle_max)?;
-    let bound = second_peak_bound(a.second_peak.as_deref(), None)?;
+    let bound = second_peak_bound(a.second_peak, None)?;
     let settings = DeviceOptSettings {
         t_settle_max: t_max,
         second_peak_max: bound,
@@ -346,10 +404,7 @@ fn optimise_device_expr(a: &OptimiseArgs, expr: &str, out: &mut dyn Write) -> Re
             })
             .collect()
     } else {
-        a.vary
-            .iter()
-            .map(|v| parse_vary(v, &m))
-            .collect::<Result<Vec<_>, _>>()?
+        check_vary(&a.vary, &m)?
     };
     let r = device_opt::optimise_model(&m, &vary, &exp, &settings)?;
     // Every device parameter: the varied ones at the optimum, the others as set.
@@ -365,39 +420,35 @@ fn optimise_device_expr(a: &OptimiseArgs, expr: &str, out: &mut dyn Write) -> Re
             (n.clone(), v)
         })
         .collect();
-    report_optimum(
-        out,
-        a.json,
-        json!({ "layout": "device", "expression": expr }),
-        &OptimumView {
-            label: format!("device '{expr}'"),
-            unit: " rad",
-            flat_device: true,
-            values,
-            metrics: &r.metrics,
-            feasible: r.feasible,
-            evaluations: r.evaluations,
-            stages: stage_rows(&r.stages),
-            constraints: constraints_text(a.t_settle_max, bound),
-            bound,
-            t_settle_max: a.t_settle_max,
+    OptimiseReport::new(
+        Subject {
+            expression: Some(expr.to_string()),
+            ..Subject::layout("device")
         },
+        format!("device '{expr}'"),
+        Values(values),
+        &r.metrics,
+        r.feasible,
+        r.evaluations,
+        r.stages,
+        a.t_settle_max,
+        bound,
+        true,
     )
+    .print(out, a.json)
 }
 
 /// `shimmy stability --device EXPR`.
 fn stability_device(a: &StabilityArgs, expr: &str, out: &mut dyn Write) -> Result<(), CliError> {
     let m = device_model(expr, &a.params)?;
-    let range = speed_range(&a.speed_range)?;
+    let range = (a.speed_range.lo, a.speed_range.hi);
     let margin = min_damping(a.min_damping)?;
     let scan = study::stability_scan_of_margin(&m, range, margin).map_err(CliError::from)?;
-    report_stability(
-        out,
-        a.json,
-        json!({ "layout": "device", "expression": expr, "device": device_json(&m) }),
-        &format!("device '{expr}'"),
-        m.get("V").unwrap_or(f64::NAN),
-        range,
-        &scan,
-    )
+    let subject = Subject {
+        expression: Some(expr.to_string()),
+        device: Some(device_values(&m)),
+        ..Subject::layout("device")
+    };
+    let v = m.get("V").unwrap_or(f64::NAN);
+    StabilityReport::new(subject, &format!("device '{expr}'"), v, range, scan).print(out, a.json)
 }

@@ -3,7 +3,7 @@
 //!
 //! The calls into the shared CLI option code are all in [`resolve`].
 
-use crate::cli::{LayoutArg, ParamArgs};
+use crate::cli::DeviceArgs;
 use crate::gear::model::GearModel;
 use crate::gear::{self, GearParams, Layout};
 use crate::study::experiment::Experiment;
@@ -26,15 +26,9 @@ pub const S2_EXPRESSION: &str = "spring(k) | damper(c) | inerter(b)";
 /// `shimmy explain`.
 #[derive(Debug, Args)]
 pub struct ExplainArgs {
-    /// Also explain this layout's device (at its --set values).
-    #[arg(long, value_enum)]
-    pub layout: Option<LayoutArg>,
-    /// Also explain this device expression (at its --set values). Replaces --layout.
-    #[arg(long, value_name = "EXPR", conflicts_with = "layout")]
-    pub device: Option<String>,
-    /// Parameter options.
+    /// Also explain this layout or device expression, and the parameters.
     #[command(flatten)]
-    pub params: ParamArgs,
+    pub what: DeviceArgs,
     /// Output directory for explain.md and the figures.
     #[arg(long, value_name = "DIR", default_value = "out")]
     pub out: PathBuf,
@@ -90,10 +84,10 @@ pub fn paper_subject(case: Case, gear: &GearParams) -> Result<Subject, ExplainEr
 /// The subjects of the command line: default, S1, S2, then the given device (the only calls
 /// into the shared option code).
 pub fn resolve(a: &ExplainArgs) -> Result<(Vec<Subject>, Experiment), ExplainError> {
-    let experiment = crate::options::experiment(&a.params).map_err(input)?;
+    let experiment = crate::options::experiment(&a.what.params).map_err(input)?;
     let mut given = None;
-    let gear = if let Some(expr) = &a.device {
-        let m = crate::commands::device_model(expr, &a.params).map_err(input)?;
+    let gear = if let Some(expr) = &a.what.device {
+        let m = crate::commands::device_model(expr, &a.what.params).map_err(input)?;
         let g = crate::study::experiment::gear_values(&m);
         let (device, params) = network(expr)?;
         given = Some(Subject {
@@ -105,9 +99,9 @@ pub fn resolve(a: &ExplainArgs) -> Result<(Vec<Subject>, Experiment), ExplainErr
         });
         g
     } else {
-        let layout = a.layout.map_or(Layout::S2, crate::options::layout);
-        let g = crate::options::gear_params(&a.params, layout).map_err(input)?;
-        if a.layout.is_some() {
+        let layout = a.what.layout.unwrap_or(Layout::S2);
+        let g = crate::options::gear_params(&a.what.params, layout).map_err(input)?;
+        if a.what.layout.is_some() {
             let expr = if layout.has_inerter() {
                 S2_EXPRESSION
             } else {

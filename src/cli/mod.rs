@@ -1,8 +1,10 @@
 //! The `shimmy` command line: the argument definitions (clap) here, the subcommands in
 //! [`commands`] (the built-in layouts and `--device`), [`spec_commands`] (`--spec FILE`) and
-//! [`reproduce`], the work they share on any model in [`model_commands`], the options they share in [`options`], parameter files and `--set` in
-//! [`params_io`], and the text/JSON output helpers in [`output`]. `main.rs` parses and
-//! dispatches to [`commands::run`].
+//! [`reproduce`], the work they share on any model in [`model_commands`], the options they
+//! share in [`options`], the options' typed values (clap value parsers) in [`values`],
+//! parameter files and `--set` in [`params_io`], and the results (`#[derive(Serialize)]`
+//! structs printed as JSON or text) in [`output`]. `main.rs` parses and dispatches to
+//! [`commands::run`].
 
 pub mod commands;
 pub mod error;
@@ -15,9 +17,12 @@ pub mod reproduce;
 pub mod robust;
 pub mod search;
 pub mod spec_commands;
+pub mod values;
 
+use crate::gear::Layout;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
+use values::{BandRef, Checked, SecondPeak, SpeedRange};
 
 /// Landing-gear shimmy: simulate the Fokker 100 main gear, optimise its shimmy-suppression
 /// device and reproduce the paper's study.
@@ -45,21 +50,11 @@ pub enum Command {
     /// Optimise every spring/damper/inerter network of up to N elements and rank them.
     Search(search::SearchArgs),
     /// Optimise the device for the worst ψ_peak over a speed range, with a damping margin and
-    /// degraded dampers.
+    /// degraded dampers (every name of a --device expression is varied).
     Robust(robust::RobustArgs),
-    /// Why the inerter helps: modes, their shares of ψ, the device admittance, the energy.
+    /// Why the inerter helps: modes, their shares of ψ, the device admittance, the energy (of
+    /// the default device, the paper's S1 and S2, and a --layout or --device if given).
     Explain(explain::ExplainArgs),
-}
-
-/// A device layout, as named on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum LayoutArg {
-    /// The default shimmy damper (spring ∥ damper, k = 1.85e5, c = 7.40e3).
-    Default,
-    /// Spring ∥ damper.
-    S1,
-    /// Spring ∥ damper ∥ inerter.
-    S2,
 }
 
 /// Parameter options shared by every subcommand that runs the model.
@@ -77,9 +72,27 @@ pub struct ParamArgs {
         long = "band-ref",
         value_name = "paper|computed|RAD",
         default_value = "paper",
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        value_parser = Checked(values::band_ref)
     )]
-    pub band_ref: String,
+    pub band_ref: BandRef,
+}
+
+/// The device options `robust` and `explain` share: a built-in layout or a device expression,
+/// and the parameter options.
+#[derive(Debug, Clone, Args)]
+pub struct DeviceArgs {
+    /// The device layout (default and s1 are spring ∥ damper, s2 adds the inerter), at its
+    /// --set values.
+    #[arg(long, value_enum)]
+    pub layout: Option<Layout>,
+    /// A device expression of the spec's grammar between the gear's ε node and the ground,
+    /// e.g. `'spring(k) | damper(c) | inerter(b)'`, at its --set values. Replaces --layout.
+    #[arg(long, value_name = "EXPR", conflicts_with = "layout")]
+    pub device: Option<String>,
+    /// Parameter options.
+    #[command(flatten)]
+    pub params: ParamArgs,
 }
 
 /// `shimmy reproduce`.
@@ -101,7 +114,7 @@ pub struct ReproduceArgs {
 pub struct SimulateArgs {
     /// The device layout.
     #[arg(long, value_enum, default_value = "default")]
-    pub layout: LayoutArg,
+    pub layout: Layout,
     /// A device given as an expression of the spec's device grammar, placed between the
     /// built-in gear's ε node and the ground, e.g. `'spring(k) | damper(c)'`; its parameters
     /// are the names in it (set them with --set). Replaces --layout.
@@ -149,7 +162,7 @@ pub enum MethodArg {
 pub struct OptimiseArgs {
     /// The device layout to optimise (or give --device).
     #[arg(long, value_enum, required_unless_present_any = ["device", "spec"])]
-    pub layout: Option<LayoutArg>,
+    pub layout: Option<Layout>,
     /// A device given as an expression of the spec's device grammar, placed between the
     /// built-in gear's ε node and the ground, e.g. `'spring(k) | damper(c)'`; its parameters
     /// are the names in it (set them with --set). Replaces --layout.
@@ -167,8 +180,8 @@ pub struct OptimiseArgs {
     /// device parameter, over the range of the element that uses it (spring 1e3:1e8 N m/rad,
     /// damper 1e2:1e6 N m s/rad, inerter 1:1e4 kg m²), from its --set value or default.
     /// With --spec: required (nothing in a spec file says which parameters are the device).
-    #[arg(long = "vary", value_name = "NAME=LO:HI")]
-    pub vary: Vec<String>,
+    #[arg(long = "vary", value_name = "NAME=LO:HI", value_parser = Checked(values::vary))]
+    pub vary: Vec<crate::study::device_opt::Vary>,
     /// Also restrict the second peak (the paper's †): with no value, to the second peak of the
     /// paper's reported † device on this gear; with a value, to that bound in rad.
     #[arg(
@@ -176,9 +189,10 @@ pub struct OptimiseArgs {
         value_name = "RAD",
         num_args = 0..=1,
         default_missing_value = "paper",
-        allow_negative_numbers = true
+        allow_negative_numbers = true,
+        value_parser = Checked(values::second_peak)
     )]
-    pub second_peak: Option<String>,
+    pub second_peak: Option<SecondPeak>,
     /// Settling-time limit (s).
     #[arg(
         long = "t-settle-max",
@@ -200,7 +214,7 @@ pub struct OptimiseArgs {
 pub struct StabilityArgs {
     /// The device layout.
     #[arg(long, value_enum, default_value = "default")]
-    pub layout: LayoutArg,
+    pub layout: Layout,
     /// A device given as an expression of the spec's device grammar, placed between the
     /// built-in gear's ε node and the ground, e.g. `'spring(k) | damper(c)'`; its parameters
     /// are the names in it (set them with --set). Replaces --layout.
@@ -216,9 +230,10 @@ pub struct StabilityArgs {
         long = "speed-range",
         value_name = "A:B",
         default_value = "1:150",
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        value_parser = Checked(values::speed_range)
     )]
-    pub speed_range: String,
+    pub speed_range: SpeedRange,
     /// Damping-ratio margin ζ_min in [0, 1): a speed counts as unstable where some mode's
     /// damping ratio is below it (0: the imaginary axis).
     #[arg(long = "min-damping", value_name = "ZETA", default_value_t = 0.0)]

@@ -3,25 +3,25 @@
 
 use super::SimulateArgs;
 use super::options::{CliError, blame, check_step_budget, experiment, method};
-use super::output::{merge_keys, num, print_json, write_csv, write_line};
+use super::output::{SimulateReport, Subject, num, print_json, write_csv};
 use crate::cli::MethodArg;
 use crate::gear::model::{FixedLinear, GearModel};
 use crate::study;
 use crate::study::experiment::Experiment;
-use serde_json::json;
 use std::io::Write;
 
 /// One `simulate` on any model: its metrics (Λ_max and v₁_max where it defines them) and
-/// eigenvalues, as JSON (`keys` first) or as text under `header`; a DP5/RK4 run that stopped
-/// early is printed PARTIAL and refused unless `--allow-partial`. `base` is what a scale
-/// failure is blamed against; `unit` is ψ's (" rad", or "" for a spec file's coordinate).
+/// eigenvalues, as JSON (the keys of `subject` first) or as text under `header`; a DP5/RK4 run
+/// that stopped early is printed PARTIAL and refused unless `--allow-partial`. `base` is what
+/// a scale failure is blamed against; `unit` is ψ's (" rad", or "" for a spec file's
+/// coordinate).
 pub fn simulate_model(
     a: &SimulateArgs,
     model: &dyn GearModel,
     base: &dyn GearModel,
-    keys: serde_json::Value,
+    subject: Subject,
     header: &str,
-    unit: &str,
+    unit: &'static str,
     out: &mut dyn Write,
 ) -> Result<(), CliError> {
     let exp = Experiment {
@@ -39,79 +39,21 @@ pub fn simulate_model(
         let h = exp.time_history_of(model, study::HISTORY_SAMPLES)?;
         write_csv(&h, path)?;
     }
+    let report = SimulateReport {
+        header: header.to_string(),
+        unit,
+        ..SimulateReport::new(subject, &m, lambda_max, v1_max, eigenvalues)
+    };
     if a.json {
-        let mut v = json!({
-            "psi_peak": m.psi_peak,
-            "t_psi_peak": m.t_psi_peak,
-            "t_settle": m.t_settle,
-            "band": m.band,
-            "second_peak": m.second_peak,
-            "status": if m.is_complete() { "complete" } else { "partial" },
-            "status_detail": m.status.to_string(),
-            "t_reached": m.status.stopped_at(),
-            "eigenvalues": eigenvalues,
-        });
-        if let Some(l) = lambda_max {
-            v["lambda_max"] = json!(l);
-        }
-        if let Some(x) = v1_max {
-            v["v1_max"] = json!(x);
-        }
-        merge_keys(&mut v, keys);
-        print_json(out, &v)?;
+        print_json(out, &report)?;
     } else {
-        let status = if m.is_complete() {
-            "complete".to_string()
-        } else {
-            format!("PARTIAL: {}", m.status)
-        };
-        write_line(out, header)?;
-        write_line(out, &format!("status      {status}"))?;
-        write_line(
-            out,
-            &format!(
-                "psi_peak    {}{unit} at {} s",
-                num(m.psi_peak, 6),
-                num(m.t_psi_peak, 4)
-            ),
-        )?;
-        write_line(
-            out,
-            &format!(
-                "t_settle    {} (band ±{}{unit})",
-                match (m.is_complete(), m.t_settle) {
-                    (false, _) => "unknown (the run stopped early)".to_string(),
-                    (true, None) => "not settled in the window".to_string(),
-                    (true, Some(t)) => format!("{t:.5} s"),
-                },
-                num(m.band, 5)
-            ),
-        )?;
-        write_line(out, &format!("second peak {}{unit}", num(m.second_peak, 6)))?;
-        if let Some(l) = lambda_max {
-            write_line(out, &format!("lambda_max  {} %", num(100.0 * l, 3)))?;
-        }
-        if let Some(x) = v1_max {
-            write_line(out, &format!("v1_max      {} m", num(x, 6)))?;
-        }
-        let max_re = eigenvalues
-            .iter()
-            .map(|z| z[0])
-            .fold(f64::NEG_INFINITY, f64::max);
-        write_line(
-            out,
-            &format!(
-                "max Re(eigenvalue) {} 1/s ({})",
-                num(max_re, 3),
-                if max_re < 0.0 { "stable" } else { "UNSTABLE" }
-            ),
-        )?;
+        report.write_text(out)?;
     }
-    if m.is_complete() || a.allow_partial {
+    if report.is_complete() || a.allow_partial {
         Ok(())
     } else {
         Err(CliError::Partial {
-            status: m.status.to_string(),
+            status: report.status_detail,
         })
     }
 }

@@ -4,27 +4,19 @@
 
 pub use super::error::CliError;
 use super::params_io;
-use super::{LayoutArg, MethodArg, ParamArgs};
+use super::values::SecondPeak;
+use super::{MethodArg, ParamArgs};
 use crate::gear::model::{GearModel, ModelError};
 use crate::gear::{self, GearParams, Layout};
 use crate::study;
 use crate::study::device_opt::Device;
 use crate::study::device_opt::Vary;
-use crate::study::experiment::{BandReference, Experiment};
+use crate::study::experiment::Experiment;
 use crate::study::paper::Case;
 use model_spec::runtime::ParamError;
 use nalgebra::{DMatrix, SMatrix};
 use solver::integrate::{Dp5Settings, Rk4Settings};
 use solver::metrics::Method;
-
-/// The layout a command-line name stands for.
-pub fn layout(arg: LayoutArg) -> Layout {
-    match arg {
-        LayoutArg::Default => Layout::Default,
-        LayoutArg::S1 => Layout::S1,
-        LayoutArg::S2 => Layout::S2,
-    }
-}
 
 /// The device a layout starts with: the default damper for `default` and `s1`, the paper's
 /// S2 device for `s2` (S2 needs an inerter, b > 0).
@@ -275,20 +267,8 @@ pub fn checked_layout_model(
 
 /// The experiment the parameter options ask for.
 pub fn experiment(args: &ParamArgs) -> Result<Experiment, CliError> {
-    let band_reference = match args.band_ref.as_str() {
-        "paper" => BandReference::Paper,
-        "computed" => BandReference::ComputedDefault,
-        other => match other.parse::<f64>() {
-            Ok(v) if v.is_finite() && v > 0.0 => BandReference::Value(v),
-            _ => {
-                return Err(CliError::Usage(format!(
-                    "--band-ref '{other}' is neither 'paper', 'computed' nor a positive amplitude in rad"
-                )));
-            }
-        },
-    };
     Ok(Experiment {
-        band_reference,
+        band_reference: args.band_ref.reference,
         ..Default::default()
     })
 }
@@ -303,25 +283,6 @@ pub fn method(arg: MethodArg) -> Method {
     }
 }
 
-/// Parses `A:B` into an increasing pair of positive speeds.
-pub fn speed_range(text: &str) -> Result<(f64, f64), CliError> {
-    let bad = || {
-        CliError::Usage(format!(
-            "--speed-range '{text}' is not A:B with 0 < A < B (two positive speeds in m/s)"
-        ))
-    };
-    let (a, b) = text.split_once(':').ok_or_else(bad)?;
-    let (a, b): (f64, f64) = (
-        a.trim().parse().map_err(|_| bad())?,
-        b.trim().parse().map_err(|_| bad())?,
-    );
-    if a > 0.0 && a < b && b.is_finite() {
-        Ok((a, b))
-    } else {
-        Err(bad())
-    }
-}
-
 /// Checks `--min-damping`: a damping ratio in [0, 1).
 pub fn min_damping(v: f64) -> Result<f64, CliError> {
     if (0.0..1.0).contains(&v) {
@@ -333,31 +294,14 @@ pub fn min_damping(v: f64) -> Result<f64, CliError> {
     }
 }
 
-/// Parses `--vary NAME=LO:HI` against the parameters of `m`.
-pub fn parse_vary(text: &str, m: &dyn GearModel) -> Result<Vary, CliError> {
-    let bad = || {
-        CliError::Usage(format!(
-            "--vary '{text}' is not NAME=LO:HI with 0 < LO < HI"
-        ))
-    };
-    let (name, range) = text.split_once('=').ok_or_else(bad)?;
-    let name = name.trim();
-    if m.get(name).is_none() {
-        return Err(crate::gear::model::unknown_param(m, name).into());
+/// Checks the names of `--vary NAME=LO:HI` (parsed by clap) against the parameters of `m`.
+pub fn check_vary(vary: &[Vary], m: &dyn GearModel) -> Result<Vec<Vary>, CliError> {
+    for v in vary {
+        if m.get(&v.name).is_none() {
+            return Err(crate::gear::model::unknown_param(m, &v.name).into());
+        }
     }
-    let (lo, hi) = range.split_once(':').ok_or_else(bad)?;
-    let (lo, hi): (f64, f64) = (
-        lo.trim().parse().map_err(|_| bad())?,
-        hi.trim().parse().map_err(|_| bad())?,
-    );
-    if !(lo > 0.0 && lo < hi && hi.is_finite()) {
-        return Err(bad());
-    }
-    Ok(Vary {
-        name: name.to_string(),
-        lo,
-        hi,
-    })
+    Ok(vary.to_vec())
 }
 
 /// Sets `model`'s parameters from `--params FILE` and the `--set`s, in that order (every name
@@ -390,25 +334,20 @@ pub fn t_settle_max(v: f64) -> Result<f64, CliError> {
     }
 }
 
-/// The bound `--second-peak` asks for: none, a positive amplitude in rad, or `paper` (the
-/// value the option takes when given bare), which only the built-in layouts have: `paper`
-/// computes it there and is `None` elsewhere.
+/// The bound `--second-peak` asks for: none, a positive amplitude in rad, or the paper's
+/// (the value the option takes when given bare), which only the built-in layouts have:
+/// `paper` computes it there and is `None` elsewhere.
 pub fn second_peak_bound(
-    text: Option<&str>,
+    asked: Option<SecondPeak>,
     paper: Option<&dyn Fn() -> Result<f64, CliError>>,
 ) -> Result<Option<f64>, CliError> {
-    match (text, paper) {
+    match (asked, paper) {
         (None, _) => Ok(None),
-        (Some("paper"), Some(paper)) => paper().map(Some),
-        (Some("paper"), None) => Err(CliError::Usage(
+        (Some(SecondPeak::Bound(x)), _) => Ok(Some(x)),
+        (Some(SecondPeak::Paper), Some(paper)) => paper().map(Some),
+        (Some(SecondPeak::Paper), None) => Err(CliError::Usage(
             "--second-peak needs a bound in rad here (the paper's bound belongs to its layouts)"
                 .into(),
         )),
-        (Some(v), _) => match v.parse::<f64>() {
-            Ok(x) if x.is_finite() && x > 0.0 => Ok(Some(x)),
-            _ => Err(CliError::Usage(format!(
-                "--second-peak '{v}' is not a positive amplitude in rad"
-            ))),
-        },
     }
 }

@@ -11,7 +11,8 @@ use crate::report::{self};
 use crate::study::experiment::TimeHistory;
 use crate::study::paper::{self, Case};
 use crate::study::{self, CaseResult, StudyResults};
-use serde_json::json;
+use serde::Serialize;
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
@@ -277,38 +278,58 @@ fn v1_difference(r: &StudyResults, name: &str) -> Option<f64> {
     (scale > 0.0).then(|| diff / scale)
 }
 
+/// `results.json`: every case by its key, the sweeps, the stability map and scan, the band and
+/// the parameters used.
+#[derive(Debug, Serialize)]
+pub struct ResultsFile<'a> {
+    /// Every case of Tables 2 and 3, by key.
+    #[serde(flatten)]
+    pub cases: BTreeMap<&'static str, &'a CaseResult>,
+    /// The geometry sweeps.
+    pub sweeps: Sweeps<'a>,
+    /// max Re λ over speed × damping.
+    pub stability_map: &'a study::StabilityMapData,
+    /// The default device's stability scan.
+    pub stability: &'a study::StabilityScan,
+    /// The settling band's half-width (rad).
+    pub band: f64,
+    /// The gear parameters used, by name.
+    #[serde(serialize_with = "by_name")]
+    pub parameters: [(&'static str, f64); 26],
+}
+
+/// The geometry sweeps of `results.json`.
+#[derive(Debug, Serialize)]
+pub struct Sweeps<'a> {
+    /// The t_s* sweep.
+    pub t_s: &'a study::Sweep,
+    /// The t_e* sweep.
+    pub t_e: &'a study::Sweep,
+    /// ψ_peak with the trail removed (t_e* = 0) (rad).
+    pub psi_peak_e_removed: f64,
+}
+
+fn by_name<S: serde::Serializer>(
+    values: &[(&'static str, f64); 26],
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    s.collect_map(values.iter().map(|(n, v)| (n, v)))
+}
+
 fn write_json(r: &StudyResults, gear: &GearParams, path: &Path) -> Result<(), CliError> {
-    let mut root = serde_json::Map::new();
-    for c in &r.cases {
-        root.insert(
-            c.key.to_string(),
-            serde_json::to_value(c).map_err(CliError::from)?,
-        );
-    }
-    root.insert(
-        "sweeps".into(),
-        json!({ "t_s": r.sweep_s, "t_e": r.sweep_e, "psi_peak_e_removed": r.psi_peak_e_removed }),
-    );
-    root.insert(
-        "stability_map".into(),
-        serde_json::to_value(&r.stability_map).map_err(CliError::from)?,
-    );
-    root.insert(
-        "stability".into(),
-        serde_json::to_value(&r.stability).map_err(CliError::from)?,
-    );
-    root.insert("band".into(), json!(r.band));
-    root.insert(
-        "parameters".into(),
-        serde_json::Value::Object(
-            gear.values()
-                .iter()
-                .map(|(n, v)| (n.to_string(), json!(v)))
-                .collect(),
-        ),
-    );
-    let text =
-        serde_json::to_string_pretty(&serde_json::Value::Object(root)).map_err(CliError::from)?;
+    let file = ResultsFile {
+        cases: r.cases.iter().map(|c| (c.key, c)).collect(),
+        sweeps: Sweeps {
+            t_s: &r.sweep_s,
+            t_e: &r.sweep_e,
+            psi_peak_e_removed: r.psi_peak_e_removed,
+        },
+        stability_map: &r.stability_map,
+        stability: &r.stability,
+        band: r.band,
+        parameters: gear.values(),
+    };
+    let text = serde_json::to_string_pretty(&file).map_err(CliError::from)?;
     std::fs::write(path, text + "\n").map_err(|source| CliError::Write {
         path: path.display().to_string(),
         source,

@@ -5,7 +5,8 @@
 //! single-speed optimiser (`crate::study::device_opt`) are all in [`resolve`] and
 //! `single_speed`, so that they can be re-pointed in one place.
 
-use crate::cli::{LayoutArg, ParamArgs};
+use crate::cli::DeviceArgs;
+use crate::cli::values::{Checked, SpeedRange, speed_pair};
 use crate::gear::model::GearModel;
 use crate::gear::{self, GearParams, Layout};
 use crate::study::experiment::Experiment;
@@ -14,10 +15,10 @@ use crate::study::robust::objective::{Context, evaluate};
 use crate::study::robust::optimise::{Bounded, RobustOptimum, RobustStatus, robust_optimise};
 use crate::study::robust::report::{self, Compared};
 use crate::study::robust::{RobustError, RobustSettings};
-use clap::Args;
+use clap::{ArgGroup, Args};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use model_spec::network::Device;
-use serde_json::json;
+use serde::Serialize;
 use std::cell::Cell;
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
@@ -25,24 +26,20 @@ use std::time::Instant;
 
 /// `shimmy robust`.
 #[derive(Debug, Args)]
+#[command(group(ArgGroup::new("subject").args(["layout", "device"]).required(true)))]
 pub struct RobustArgs {
-    /// The device layout to optimise (default and s1 are spring ∥ damper, s2 adds the
-    /// inerter), or give --device.
-    #[arg(long, value_enum, required_unless_present = "device")]
-    pub layout: Option<LayoutArg>,
-    /// A device expression of the spec's grammar between the gear's ε node and the ground,
-    /// e.g. `'spring(k) | damper(c) | inerter(b)'`; every name in it is varied. Replaces
-    /// --layout.
-    #[arg(long, value_name = "EXPR", conflicts_with = "layout")]
-    pub device: Option<String>,
+    /// The layout or device expression to optimise (one is required), and the parameters.
+    #[command(flatten)]
+    pub what: DeviceArgs,
     /// Speed range (m/s) as A:B, within 0.1..1000 with A < B.
     #[arg(
         long = "speed-range",
         value_name = "A:B",
         default_value = "5:80",
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        value_parser = Checked(speed_pair)
     )]
-    pub speed_range: String,
+    pub speed_range: SpeedRange,
     /// Number of evenly spaced grid speeds (2..=200); the design speed (the gear's V) is
     /// added when inside the range.
     #[arg(long, value_name = "N", default_value_t = 10)]
@@ -71,9 +68,6 @@ pub struct RobustArgs {
     /// that is below --t-settle-max (default: to the larger of the two).
     #[arg(long = "strict-settle")]
     pub strict_settle: bool,
-    /// Parameter options.
-    #[command(flatten)]
-    pub params: ParamArgs,
     /// Output directory for robust.json and robust_psi_peak.svg.
     #[arg(long, value_name = "DIR", default_value = "out")]
     pub out: PathBuf,
@@ -110,9 +104,9 @@ fn input(e: impl std::fmt::Display) -> RobustError {
 
 /// The model and problem of the command line (the only calls into the shared option code).
 pub fn resolve(a: &RobustArgs, settings: &RobustSettings) -> Result<Resolved, RobustError> {
-    let experiment = crate::options::experiment(&a.params).map_err(input)?;
-    if let Some(expr) = &a.device {
-        let m = crate::commands::device_model(expr, &a.params).map_err(input)?;
+    let experiment = crate::options::experiment(&a.what.params).map_err(input)?;
+    if let Some(expr) = &a.what.device {
+        let m = crate::commands::device_model(expr, &a.what.params).map_err(input)?;
         let parsed = crate::gear::device::parse(expr).map_err(input)?;
         let mut vary = Vec::new();
         for n in m.device_params() {
@@ -140,11 +134,8 @@ pub fn resolve(a: &RobustArgs, settings: &RobustSettings) -> Result<Resolved, Ro
             model: Box::new(m),
         });
     }
-    let layout = match a.layout {
-        Some(l) => crate::options::layout(l),
-        None => Layout::S1,
-    };
-    let gear = crate::options::gear_params(&a.params, layout).map_err(input)?;
+    let layout = a.what.layout.unwrap_or(Layout::S1);
+    let gear = crate::options::gear_params(&a.what.params, layout).map_err(input)?;
     let model = gear::preset(layout, &gear)?;
     let mut vary = vec![
         Bounded {
@@ -197,19 +188,9 @@ pub fn damper_params(d: &Device, params: &[String]) -> Vec<String> {
 
 /// The settings of the command line (the documented defaults where an option is absent).
 pub fn settings(a: &RobustArgs) -> Result<RobustSettings, RobustError> {
-    let bad = || RobustError::Setting {
-        option: "--speed-range",
-        value: a.speed_range.clone(),
-        why: "is not A:B with two speeds in m/s".into(),
-    };
-    let (lo, hi) = a.speed_range.split_once(':').ok_or_else(bad)?;
-    let range: (f64, f64) = (
-        lo.trim().parse().map_err(|_| bad())?,
-        hi.trim().parse().map_err(|_| bad())?,
-    );
     let defaults = RobustSettings::default();
     let s = RobustSettings {
-        speed_range: range,
+        speed_range: (a.speed_range.lo, a.speed_range.hi),
         speeds: a.speeds,
         min_damping: a.min_damping,
         degraded: a.degraded.or(defaults.degraded),
@@ -453,21 +434,21 @@ pub fn run(a: &RobustArgs, out: &mut dyn Write) -> Result<(), RobustError> {
     };
     let mut rows: Vec<&Compared> = compared.iter().collect();
     rows.push(&robust_row);
-    let header = json!({
-        "speed_range": settings.speed_range,
-        "speeds": settings.speeds,
-        "grid": ctx.grid,
-        "design_speed": design,
-        "min_damping": settings.min_damping,
-        "degraded": settings.degraded,
-        "dampers": r.dampers,
-        "t_settle_max": settings.t_settle_max,
-        "settle_floor_at_limit": settings.settle_floor_at_limit,
-        "grid_t_settle_limit": ctx.reference,
-        "vary": r.vary,
-        "seed": settings.seed,
-    });
-    let doc = report::document(&r.name, &optimum, &compared, header);
+    let run = RunSettings {
+        speed_range: settings.speed_range,
+        speeds: settings.speeds,
+        grid: &ctx.grid,
+        design_speed: design,
+        min_damping: settings.min_damping,
+        degraded: settings.degraded,
+        dampers: &r.dampers,
+        t_settle_max: settings.t_settle_max,
+        settle_floor_at_limit: settings.settle_floor_at_limit,
+        grid_t_settle_limit: &ctx.reference,
+        vary: &r.vary,
+        seed: settings.seed,
+    };
+    let doc = report::document(&r.name, &optimum, &compared, &run);
     report::write_json(&a.out.join("robust.json"), &doc)?;
     report::write_figure(&a.out.join("robust_psi_peak.svg"), &rows, design)?;
     let io = |e: std::io::Error| RobustError::Io {
@@ -490,6 +471,36 @@ pub fn run(a: &RobustArgs, out: &mut dyn Write) -> Result<(), RobustError> {
         });
     }
     Ok(())
+}
+
+/// The settings of a run as `robust.json` records them.
+#[derive(Debug, Serialize)]
+pub struct RunSettings<'a> {
+    /// The speed range (m/s).
+    pub speed_range: (f64, f64),
+    /// The number of evenly spaced grid speeds asked for.
+    pub speeds: usize,
+    /// The grid speeds (m/s), the design speed among them when inside the range.
+    pub grid: &'a [f64],
+    /// The design speed, the gear's V (m/s).
+    pub design_speed: f64,
+    /// The damping-ratio margin over the range.
+    pub min_damping: f64,
+    /// The factor on every damper coefficient for the degraded check, if any.
+    pub degraded: Option<f64>,
+    /// The damper parameters.
+    pub dampers: &'a [String],
+    /// The settling-time limit at the design speed (s).
+    pub t_settle_max: f64,
+    /// Whether the grid settling limit is at least the design limit.
+    pub settle_floor_at_limit: bool,
+    /// The settling limit at each grid speed (s): the default device's t_settle (raised to
+    /// `t_settle_max` when `settle_floor_at_limit`), null where it does not settle.
+    pub grid_t_settle_limit: &'a [Option<f64>],
+    /// The varied parameters and their bounds.
+    pub vary: &'a [Bounded],
+    /// The run's seed.
+    pub seed: u64,
 }
 
 /// The constraints the reported point violates, in words.

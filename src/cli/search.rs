@@ -4,6 +4,7 @@
 use super::ParamArgs;
 use super::options::{CliError, experiment};
 use super::params_io;
+use super::values::{self, Checked, SecondPeak};
 use crate::gear::model::GearModel;
 use crate::gear::runtime::RuntimeGear;
 use crate::search::network::{NetworkResult, NetworkStatus, optimise_network};
@@ -16,7 +17,7 @@ use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use model_spec::series_parallel::Net;
 use rayon::prelude::*;
-use serde_json::json;
+use serde::Serialize;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -36,8 +37,14 @@ pub struct SearchArgs {
     pub t_settle_max: f64,
     /// Also restrict the second peak (the † problem): with no value, to the second peak of
     /// the paper's S2† device on this gear; with a value, to that bound in rad.
-    #[arg(long = "second-peak", value_name = "RAD", num_args = 0..=1, default_missing_value = "paper")]
-    pub second_peak: Option<String>,
+    #[arg(
+        long = "second-peak",
+        value_name = "RAD",
+        num_args = 0..=1,
+        default_missing_value = "paper",
+        value_parser = Checked(values::second_peak)
+    )]
+    pub second_peak: Option<SecondPeak>,
     /// Forward speed V (m/s); default the gear's.
     #[arg(long, value_name = "V")]
     pub speed: Option<f64>,
@@ -164,21 +171,14 @@ pub fn settings(a: &SearchArgs) -> Result<(SearchSettings, Manifest), CliError> 
     }
     let gear = gear_values(a)?;
     let exp = experiment(&a.params)?;
-    let second_peak_max = match a.second_peak.as_deref() {
+    let second_peak_max = match a.second_peak {
         None => None,
-        Some("paper") => {
+        Some(SecondPeak::Bound(x)) => Some(x),
+        Some(SecondPeak::Paper) => {
             let d = study::paper_device(paper::Case::S2Dagger);
             let m = paper_model(S2_EXPRESSION, &gear, &[("k", d.k), ("c", d.c), ("b", d.b)])?;
             Some(exp.psi_of(&m).map_err(CliError::msg)?.second_peak)
         }
-        Some(v) => match v.parse::<f64>() {
-            Ok(x) if x.is_finite() && x > 0.0 => Some(x),
-            _ => {
-                return Err(CliError(format!(
-                    "--second-peak '{v}' is not a positive amplitude in rad"
-                )));
-            }
-        },
     };
     let mut s = SearchSettings {
         max_elements,
@@ -207,7 +207,7 @@ pub fn settings(a: &SearchArgs) -> Result<(SearchSettings, Manifest), CliError> 
         ],
         max_mode_rate: a.max_mode_rate,
         gear_values: gear,
-        band_ref: a.params.band_ref.clone(),
+        band_ref: a.params.band_ref.text.clone(),
     };
     Ok((s, manifest))
 }
@@ -301,19 +301,98 @@ fn merge(m: &MergeArgs, out: &mut dyn Write) -> Result<(), CliError> {
     finish(&m.out, &manifest, &all, m.json, out)
 }
 
-/// The whole result as JSON: settings, every network, the ranking and the Pareto sets.
-pub fn summary(manifest: &Manifest, all: &[NetworkResult], ranking: &Ranking) -> serde_json::Value {
-    let keys = |ix: &[usize]| ix.iter().map(|&i| all[i].key.clone()).collect::<Vec<_>>();
-    json!({
-        "settings": manifest,
-        "networks": all,
-        "ranking": keys(&ranking.order),
-        "best_by_elements": ranking.best_by_elements.iter().map(|(n, i)| json!({"elements": n, "key": all[*i].key})).collect::<Vec<_>>(),
-        "best_by_inerters": ranking.best_by_inerters.iter().map(|(n, i)| json!({"inerters": n, "key": all[*i].key})).collect::<Vec<_>>(),
-        "best_by_composition": ranking.best_by_composition.iter().map(|(c, i)| json!({"composition": c, "key": all[*i].key})).collect::<Vec<_>>(),
-        "pareto_second_peak": keys(&pareto(all, |r| r.second_peak)),
-        "pareto_t_settle": keys(&pareto(all, |r| r.t_settle)),
-    })
+/// The whole result (search.json and `--json`): settings, every network, the ranking and the
+/// Pareto sets, networks named by key; the text output is its ranking [`table`].
+#[derive(Debug, Serialize)]
+pub struct SearchSummary<'a> {
+    /// The run's settings.
+    pub settings: &'a Manifest,
+    /// Every network's result, in enumeration order.
+    pub networks: &'a [NetworkResult],
+    /// Every network, best first.
+    pub ranking: Vec<&'a str>,
+    /// The best feasible network of each element count.
+    pub best_by_elements: Vec<BestByElements<'a>>,
+    /// The best feasible network of each inerter count.
+    pub best_by_inerters: Vec<BestByInerters<'a>>,
+    /// The best feasible network of each composition (#k, #c, #b).
+    pub best_by_composition: Vec<BestByComposition<'a>>,
+    /// The Pareto set of (ψ_peak, second peak).
+    pub pareto_second_peak: Vec<&'a str>,
+    /// The Pareto set of (ψ_peak, t_settle).
+    pub pareto_t_settle: Vec<&'a str>,
+    /// The ranking by index, for the table.
+    #[serde(skip)]
+    pub order: &'a Ranking,
+}
+
+/// The best network of an element count.
+#[derive(Debug, Serialize)]
+pub struct BestByElements<'a> {
+    /// The element count.
+    pub elements: usize,
+    /// The network's key.
+    pub key: &'a str,
+}
+
+/// The best network of an inerter count.
+#[derive(Debug, Serialize)]
+pub struct BestByInerters<'a> {
+    /// The inerter count.
+    pub inerters: usize,
+    /// The network's key.
+    pub key: &'a str,
+}
+
+/// The best network of a composition.
+#[derive(Debug, Serialize)]
+pub struct BestByComposition<'a> {
+    /// The counts of springs, dampers and inerters.
+    pub composition: [usize; 3],
+    /// The network's key.
+    pub key: &'a str,
+}
+
+/// The summary of `all` ranked as `ranking`.
+pub fn summary<'a>(
+    manifest: &'a Manifest,
+    all: &'a [NetworkResult],
+    ranking: &'a Ranking,
+) -> SearchSummary<'a> {
+    let key = |i: usize| all[i].key.as_str();
+    let keys = |ix: &[usize]| ix.iter().map(|&i| key(i)).collect::<Vec<_>>();
+    SearchSummary {
+        settings: manifest,
+        networks: all,
+        ranking: keys(&ranking.order),
+        best_by_elements: ranking
+            .best_by_elements
+            .iter()
+            .map(|&(elements, i)| BestByElements {
+                elements,
+                key: key(i),
+            })
+            .collect(),
+        best_by_inerters: ranking
+            .best_by_inerters
+            .iter()
+            .map(|&(inerters, i)| BestByInerters {
+                inerters,
+                key: key(i),
+            })
+            .collect(),
+        best_by_composition: ranking
+            .best_by_composition
+            .iter()
+            .map(|&(composition, i)| BestByComposition {
+                composition,
+                key: key(i),
+            })
+            .collect(),
+        pareto_second_peak: keys(&pareto(all, |r| r.second_peak)),
+        pareto_t_settle: keys(&pareto(all, |r| r.t_settle)),
+        order: ranking,
+    }
 }
 
 fn finish(
@@ -335,9 +414,10 @@ fn finish(
         crate::search::figures::write_all(dir, manifest, all, &ranking).map_err(CliError::msg)?;
     }
     if as_json {
-        return writeln!(out, "{value}").map_err(CliError::msg);
+        let line = serde_json::to_string(&value).map_err(CliError::msg)?;
+        return writeln!(out, "{line}").map_err(CliError::msg);
     }
-    table(all, &ranking, out).map_err(CliError::msg)
+    table(value.networks, value.order, out).map_err(CliError::msg)
 }
 
 fn values_text(r: &NetworkResult) -> String {

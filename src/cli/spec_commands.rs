@@ -3,16 +3,13 @@
 //! built-in layouts; `lambda_max` and `v1_max` appear only where the model defines Λ and v₁.
 
 use super::options::{CliError, experiment};
-use super::options::{min_damping, parse_vary, speed_range};
-use super::output::{
-    OptimumView, constraints_text, merge_keys, report_optimum, report_stability, stage_rows,
-};
+use super::options::{check_vary, min_damping};
+use super::output::{OptimiseReport, StabilityReport, Subject, Values};
 use super::{OptimiseArgs, ParamArgs, SimulateArgs, StabilityArgs};
 use crate::gear::model::GearModel;
 use crate::gear::spec_file::SpecFileGear;
 use crate::study;
 use crate::study::device_opt::{self, DeviceOptSettings};
-use serde_json::json;
 use std::io::Write;
 use std::path::Path;
 
@@ -31,8 +28,15 @@ pub fn spec_model(
     Ok(m)
 }
 
-fn model_json(m: &SpecFileGear) -> serde_json::Value {
-    json!({ "spec": m.file(), "model": m.name(), "output": m.output_coordinate() })
+/// The keys of a spec file's model: `layout` "spec", the file, the model and (when measured)
+/// the output coordinate.
+fn spec_subject(m: &SpecFileGear, with_output: bool) -> Subject {
+    Subject {
+        spec: Some(m.file().to_string()),
+        model: Some(m.name()),
+        output: with_output.then(|| m.output_coordinate().to_string()),
+        ..Subject::layout("spec")
+    }
 }
 
 /// `shimmy simulate --spec FILE`.
@@ -40,10 +44,8 @@ pub fn simulate(a: &SimulateArgs, path: &Path, out: &mut dyn Write) -> Result<()
     let m = spec_model(path, Some(&a.output), &a.params)?;
     // What a scale failure is blamed against: the file's own values.
     let base = SpecFileGear::load(path, &a.output)?;
-    let mut keys = json!({ "layout": "spec" });
-    merge_keys(&mut keys, model_json(&m));
     let header = format!("{}, output '{}'", m.name(), m.output_coordinate());
-    super::model_commands::simulate_model(a, &m, &base, keys, &header, "", out)
+    super::model_commands::simulate_model(a, &m, &base, spec_subject(&m, true), &header, "", out)
 }
 
 /// `shimmy optimise --spec FILE --vary NAME=LO:HI ...`.
@@ -56,12 +58,8 @@ pub fn optimise(a: &OptimiseArgs, path: &Path, out: &mut dyn Write) -> Result<()
         )));
     }
     let t_max = super::options::t_settle_max(a.t_settle_max)?;
-    let bound = super::options::second_peak_bound(a.second_peak.as_deref(), None)?;
-    let vary = a
-        .vary
-        .iter()
-        .map(|v| parse_vary(v, &m))
-        .collect::<Result<Vec<_>, _>>()?;
+    let bound = super::options::second_peak_bound(a.second_peak, None)?;
+    let vary = check_vary(&a.vary, &m)?;
     let exp = experiment(&a.params)?;
     let settings = DeviceOptSettings {
         t_settle_max: t_max,
@@ -69,39 +67,31 @@ pub fn optimise(a: &OptimiseArgs, path: &Path, out: &mut dyn Write) -> Result<()
         ..Default::default()
     };
     let r = device_opt::optimise_model(&m, &vary, &exp, &settings)?;
-    report_optimum(
-        out,
-        a.json,
-        json!({ "layout": "spec", "spec": m.file(), "model": m.name(), "output": m.output_coordinate() }),
-        &OptimumView {
-            label: m.name(),
-            unit: "",
-            flat_device: false,
-            values: r.values.clone(),
-            metrics: &r.metrics,
-            feasible: r.feasible,
-            evaluations: r.evaluations,
-            stages: stage_rows(&r.stages),
-            constraints: constraints_text(a.t_settle_max, bound),
+    let report = OptimiseReport {
+        unit: "",
+        ..OptimiseReport::new(
+            spec_subject(&m, true),
+            m.name(),
+            Values(r.values.clone()),
+            &r.metrics,
+            r.feasible,
+            r.evaluations,
+            r.stages.clone(),
+            a.t_settle_max,
             bound,
-            t_settle_max: a.t_settle_max,
-        },
-    )
+            false,
+        )
+    };
+    report.print(out, a.json)
 }
 
 /// `shimmy stability --spec FILE`.
 pub fn stability(a: &StabilityArgs, path: &Path, out: &mut dyn Write) -> Result<(), CliError> {
     let m = spec_model(path, None, &a.params)?;
-    let range = speed_range(&a.speed_range)?;
+    let range = (a.speed_range.lo, a.speed_range.hi);
     let margin = min_damping(a.min_damping)?;
     let scan = study::stability_scan_of_margin(&m, range, margin).map_err(CliError::from)?;
-    report_stability(
-        out,
-        a.json,
-        json!({ "layout": "spec", "spec": m.file(), "model": m.name() }),
-        &m.name(),
-        m.get("V").unwrap_or(f64::NAN),
-        range,
-        &scan,
-    )
+    let v = m.get("V").unwrap_or(f64::NAN);
+    let report = StabilityReport::new(spec_subject(&m, false), &m.name(), v, range, scan);
+    report.print(out, a.json)
 }

@@ -2,10 +2,11 @@
 //! ψ_peak against speed.
 
 use super::RobustError;
-use super::objective::DeviceEvaluation;
-use super::optimise::RobustOptimum;
+use super::objective::{DeviceEvaluation, ScanVerdict, SpeedPoint};
+use super::optimise::{Dp5Check, RobustOptimum, RobustStatus, StageSummary};
 use crate::report::svg::{Plot, Series};
-use serde_json::{Value, json};
+use serde::Serialize;
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::Path;
 
@@ -98,65 +99,123 @@ pub fn crossings_text(speeds: &[f64]) -> String {
     }
 }
 
-fn values_json(values: &[(String, f64)]) -> Value {
-    Value::Object(values.iter().map(|(n, v)| (n.clone(), json!(v))).collect())
+/// Values by name as one JSON object, in the order given.
+fn by_name<S: serde::Serializer>(values: &&[(String, f64)], s: S) -> Result<S::Ok, S::Error> {
+    s.collect_map(values.iter().map(|(n, v)| (n, v)))
 }
 
-fn evaluation_json(values: &[(String, f64)], e: &DeviceEvaluation) -> Value {
-    json!({
-        "device": values_json(values),
-        "worst_psi_peak": e.worst_psi_peak,
-        "worst_speed": e.worst_speed,
-        "by_speed": e.by_speed,
-        "design": e.design,
-        "feasible": e.feasible,
-        "constraints": {
-            "design_settle": e.constraints[0],
-            "grid_settle": e.constraints[1],
-            "margin": e.constraints[2],
-            "degraded": if e.constraints[3].is_finite() { json!(e.constraints[3]) } else { Value::Null },
-        },
-        "margin_scan": e.margin_scan,
-        "degraded_scan": e.degraded_scan,
-    })
+/// A device's evaluation as JSON.
+#[derive(Debug, Serialize)]
+pub struct EvaluationJson<'a> {
+    /// The device values, by name.
+    #[serde(serialize_with = "by_name")]
+    pub device: &'a [(String, f64)],
+    /// The worst ψ_peak over the grid (rad).
+    pub worst_psi_peak: f64,
+    /// Where it is (m/s).
+    pub worst_speed: f64,
+    /// Every grid speed.
+    pub by_speed: &'a [SpeedPoint],
+    /// The design speed.
+    pub design: &'a SpeedPoint,
+    /// Whether every constraint holds.
+    pub feasible: bool,
+    /// The constraint values (> 0: violated).
+    pub constraints: ConstraintsJson,
+    /// The damping-margin scan over the range.
+    pub margin_scan: &'a ScanVerdict,
+    /// The degraded-damper scan, if checked.
+    pub degraded_scan: &'a Option<ScanVerdict>,
+}
+
+/// The four robust constraints by name (`degraded` null when not checked).
+#[derive(Debug, Serialize)]
+pub struct ConstraintsJson {
+    /// Settling at the design speed.
+    pub design_settle: f64,
+    /// Settling over the grid against the default device.
+    pub grid_settle: f64,
+    /// The damping margin over the range.
+    pub margin: f64,
+    /// Stability with degraded dampers.
+    pub degraded: Option<f64>,
+}
+
+impl<'a> EvaluationJson<'a> {
+    fn of(values: &'a [(String, f64)], e: &'a DeviceEvaluation) -> Self {
+        EvaluationJson {
+            device: values,
+            worst_psi_peak: e.worst_psi_peak,
+            worst_speed: e.worst_speed,
+            by_speed: &e.by_speed,
+            design: &e.design,
+            feasible: e.feasible,
+            constraints: ConstraintsJson {
+                design_settle: e.constraints[0],
+                grid_settle: e.constraints[1],
+                margin: e.constraints[2],
+                degraded: e.constraints[3].is_finite().then_some(e.constraints[3]),
+            },
+            margin_scan: &e.margin_scan,
+            degraded_scan: &e.degraded_scan,
+        }
+    }
 }
 
 /// The JSON document (`robust.json` and `--json`): the robust optimum's fields at the top
-/// level, the other devices under `"compared"` by key.
-pub fn document(
-    model: &str,
-    optimum: &RobustOptimum,
-    compared: &[Compared],
-    header: Value,
-) -> Value {
+/// level, the run's settings, the other devices under `"compared"` by key.
+#[derive(Debug, Serialize)]
+pub struct Document<'a, H: Serialize> {
+    /// The robust optimum's evaluation.
+    #[serde(flatten)]
+    pub optimum: EvaluationJson<'a>,
+    /// The optimised model's name.
+    pub model: &'a str,
+    /// The optimum's status.
+    pub status: RobustStatus,
+    /// Its critical speeds at the margin.
+    pub critical_speeds: &'a [f64],
+    /// Its speed intervals below the margin.
+    pub unstable_intervals: &'a [[f64; 2]],
+    /// Evaluations used.
+    pub evaluations: usize,
+    /// The optimiser's stages.
+    pub stages: &'a [StageSummary],
+    /// The DP5 re-check.
+    pub dp5_check: &'a Dp5Check,
+    /// The run's settings.
+    pub settings: &'a H,
+    /// The compared devices, by key.
+    pub compared: BTreeMap<&'a str, EvaluationJson<'a>>,
+}
+
+/// The document of `optimum` of `model` beside `compared`, with the run's `settings`.
+pub fn document<'a, H: Serialize>(
+    model: &'a str,
+    optimum: &'a RobustOptimum,
+    compared: &'a [Compared],
+    settings: &'a H,
+) -> Document<'a, H> {
     let e = &optimum.evaluation;
-    let mut doc = evaluation_json(&optimum.values, e);
-    let map = doc.as_object_mut().expect("an object");
-    map.insert("model".into(), json!(model));
-    map.insert("status".into(), json!(optimum.status));
-    map.insert("critical_speeds".into(), json!(e.margin_scan.crossings));
-    map.insert(
-        "unstable_intervals".into(),
-        json!(e.margin_scan.unstable_intervals),
-    );
-    map.insert("evaluations".into(), json!(optimum.evaluations));
-    map.insert("stages".into(), json!(optimum.stages));
-    map.insert("dp5_check".into(), json!(optimum.dp5));
-    map.insert("settings".into(), header);
-    map.insert(
-        "compared".into(),
-        Value::Object(
-            compared
-                .iter()
-                .map(|c| (c.key.clone(), evaluation_json(&c.values, &c.evaluation)))
-                .collect(),
-        ),
-    );
-    doc
+    Document {
+        optimum: EvaluationJson::of(&optimum.values, e),
+        model,
+        status: optimum.status,
+        critical_speeds: &e.margin_scan.crossings,
+        unstable_intervals: &e.margin_scan.unstable_intervals,
+        evaluations: optimum.evaluations,
+        stages: &optimum.stages,
+        dp5_check: &optimum.dp5,
+        settings,
+        compared: compared
+            .iter()
+            .map(|c| (c.key.as_str(), EvaluationJson::of(&c.values, &c.evaluation)))
+            .collect(),
+    }
 }
 
 /// Writes `value` as pretty JSON to `path`.
-pub fn write_json(path: &Path, value: &Value) -> Result<(), RobustError> {
+pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), RobustError> {
     let text = serde_json::to_string_pretty(value).map_err(|e| io_error(path, e))?;
     std::fs::write(path, text + "\n").map_err(|e| io_error(path, e))
 }
