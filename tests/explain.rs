@@ -29,8 +29,8 @@ fn modal_shares_sum_to_the_exact_response() {
         let s = paper_subject(case, &GearParams::default()).unwrap();
         let b = breakdown(s.model.as_ref(), &exp).unwrap();
         let h = exp.time_history_of(s.model.as_ref(), 501).unwrap();
-        let psi = h.column("psi").unwrap();
-        for (t, y) in h.t.iter().zip(&psi) {
+        let psi = h.signal("psi").unwrap();
+        for (t, y) in h.t().iter().zip(psi) {
             let modal = b.psi_at(*t);
             assert!(
                 (modal - y).abs() <= 1e-9 * b.psi_peak,
@@ -66,7 +66,7 @@ fn the_energy_budget_balances_and_matches_the_generated_energies() {
         );
         assert!(e.device_dampers > 0.0 && e.c_psi > 0.0 && e.tyre_work > 0.0);
         let h = exp.time_history_of(s.model.as_ref(), 3).unwrap();
-        let x = h.states.last().unwrap();
+        let x = &h.sample(h.len() - 1).unwrap();
         let generated = match case {
             Case::S2 => {
                 let mut p = Fokker100S2Params::default();

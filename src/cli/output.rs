@@ -63,19 +63,9 @@ pub fn write_scan(
     Ok(())
 }
 
-/// The report's time history of every state.
-pub fn to_report(h: &TimeHistory) -> Result<report::TimeHistory, CliError> {
-    let mut out = report::TimeHistory::new(h.t.clone()).map_err(CliError::from)?;
-    for (j, name) in h.names.iter().enumerate() {
-        out.push(name.as_str(), h.states.iter().map(|row| row[j]).collect())
-            .map_err(CliError::from)?;
-    }
-    Ok(out)
-}
-
 /// Writes `h` (t and every state) as CSV.
 pub fn write_csv(h: &TimeHistory, path: &Path) -> Result<(), CliError> {
-    report::csv::write_file(&to_report(h)?, path).map_err(CliError::from)
+    report::csv::write_file(h, path).map_err(CliError::from)
 }
 
 /// The stability verdict at speed `v` for any model: one JSON object (`keys` first, then the

@@ -267,12 +267,12 @@ fn print_tables(r: &StudyResults, out: &mut dyn Write) -> Result<(), CliError> {
 
 /// max_t |v₁(case) − v₁(default)| / max_t |v₁(default)| (v₁ = σ α: σ cancels).
 fn v1_difference(r: &StudyResults, name: &str) -> Option<f64> {
-    let base = history(r, "default")?.column("alpha")?;
-    let other = history(r, name)?.column("alpha")?;
+    let base = history(r, "default")?.signal("alpha")?;
+    let other = history(r, name)?.signal("alpha")?;
     let scale = base.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     let diff = base
         .iter()
-        .zip(&other)
+        .zip(other)
         .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
     (scale > 0.0).then(|| diff / scale)
 }
@@ -316,8 +316,8 @@ fn write_json(r: &StudyResults, gear: &GearParams, path: &Path) -> Result<(), Cl
 }
 
 fn write_csv_with_v1(h: &TimeHistory, gear: &GearParams, path: &Path) -> Result<(), CliError> {
-    let mut rh = super::output::to_report(h)?;
-    if let Some(alpha) = h.column("alpha") {
+    let mut rh = h.clone();
+    if let Some(alpha) = h.signal("alpha") {
         rh.push("v1", alpha.iter().map(|a| gear.sigma * a).collect())
             .map_err(CliError::from)?;
     }
@@ -333,7 +333,11 @@ fn history<'a>(r: &'a StudyResults, name: &str) -> Option<&'a TimeHistory> {
 
 fn psi_series(r: &StudyResults, name: &str, label: &str) -> Option<Series> {
     let h = history(r, name)?;
-    Some(Series::line(label, h.t.clone(), h.column("psi")?))
+    Some(Series::line(
+        label,
+        h.t().to_vec(),
+        h.signal("psi")?.to_vec(),
+    ))
 }
 
 fn write_figures(r: &StudyResults, gear: &GearParams, dir: &Path) -> Result<(), CliError> {
@@ -400,10 +404,10 @@ fn write_figures(r: &StudyResults, gear: &GearParams, dir: &Path) -> Result<(), 
         ("s1_dagger", Case::S1Dagger),
         ("s2_dagger", Case::S2Dagger),
     ] {
-        if let Some((h, alpha)) = history(r, name).and_then(|h| Some((h, h.column("alpha")?))) {
+        if let Some((h, alpha)) = history(r, name).and_then(|h| Some((h, h.signal("alpha")?))) {
             v1.push_series(Series::line(
                 case(r, c).label,
-                h.t.clone(),
+                h.t().to_vec(),
                 alpha.iter().map(|a| gear.sigma * a).collect(),
             ));
         }

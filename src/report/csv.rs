@@ -7,7 +7,7 @@
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
-use super::history::{HistoryError, TimeHistory};
+use crate::study::experiment::{HistoryError, TimeHistory};
 
 /// An error writing or reading CSV.
 #[derive(Debug, thiserror::Error)]

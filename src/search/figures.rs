@@ -68,8 +68,8 @@ fn psi_curve(r: &NetworkResult, manifest: &Manifest) -> Result<(Vec<f64>, Vec<f6
     let h = Experiment::default()
         .time_history_of(&m, SAMPLES)
         .map_err(|e| e.to_string())?;
-    let psi = h.column("psi").ok_or("the model has no state psi")?;
-    Ok((h.t.clone(), psi))
+    let psi = h.signal("psi").ok_or("the model has no state psi")?;
+    Ok((h.t().to_vec(), psi.to_vec()))
 }
 
 /// Why a figure could not be written.

@@ -120,12 +120,12 @@ pub fn budget(
     );
     let (c_psi, c_phi, c_fa, c_ma, r) = (p("c_psi")?, p("c_phi")?, p("C_Fa")?, p("C_Ma")?, p("r")?);
     let h = experiment.time_history_of(model, SAMPLES)?;
-    let names = &h.names;
-    let at = |n: &str| names.iter().position(|x| x == n).ok_or_else(|| missing(n));
+    let names = h.names();
+    let at = |n: &str| names.iter().position(|x| *x == n).ok_or_else(|| missing(n));
     let (psi, eta, phi, eps, alpha) =
         (at("psi")?, at("eta")?, at("phi")?, at("eps")?, at("alpha")?);
     let (d_psi, d_eta, d_phi) = (at("d_psi")?, at("d_eta")?, at("d_phi")?);
-    let d_eps = names.iter().position(|x| x == "d_eps");
+    let d_eps = names.iter().position(|x| *x == "d_eps");
     let a = model.state_matrix()?;
     let n = names.len();
     // ε̇: its own state when the inerter makes ε second order, else row ε of A x.
@@ -149,7 +149,8 @@ pub fn budget(
         t + v
     };
     let mut series = [Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new()];
-    for x in &h.states {
+    let states: Vec<Vec<f64>> = (0..h.len()).filter_map(|i| h.sample(i)).collect();
+    for x in &states {
         let (dp, de, dh, dv) = (x[d_psi], x[d_eta], x[d_phi], eps_rate(x));
         series[0].push(c * dv * dv);
         series[1].push(c_psi * dp * dp);
@@ -158,10 +159,10 @@ pub fn budget(
         let yc = (f_a + r * f_a1) * de + r * dh + e * dp;
         series[4].push(-2.0 * x[alpha] * (c_fa * yc + c_ma * dp));
     }
-    let dt = h.t[1] - h.t[0];
+    let dt = h.t()[1] - h.t()[0];
     let [device_dampers, c_psi_d, c_phi_d, lateral, tyre] = series.map(|y| simpson(&y, dt));
-    let first = h.states.first().map(|x| stored(x)).unwrap_or(0.0);
-    let last = h.states.last().map(|x| stored(x)).unwrap_or(0.0);
+    let first = states.first().map(|x| stored(x)).unwrap_or(0.0);
+    let last = states.last().map(|x| stored(x)).unwrap_or(0.0);
     let dissipated = device_dampers + c_psi_d + c_phi_d + lateral;
     Ok(EnergyBudget {
         device_dampers,

@@ -2,12 +2,12 @@
 
 use std::path::Path;
 
+use super::Signals;
 use super::axis::{self, Axis, Scale};
 use super::canvas::{Svg, num};
 use super::frame::{self, Area, LegendEntry, LegendPosition};
 use super::style::{Colour, Dash, Marker, SeriesStyle};
 use super::{FigureError, MIN_AREA, check_range, check_size, check_values, write_file};
-use crate::report::TimeHistory;
 
 /// A named sequence of points.
 #[derive(Debug, Clone, PartialEq)]
@@ -53,13 +53,13 @@ impl Series {
     /// several cases' histories go into one plot).
     pub fn from_history(
         name: impl Into<String>,
-        history: &TimeHistory,
+        history: &(impl Signals + ?Sized),
         signal: &str,
     ) -> Result<Self, FigureError> {
         let values = history
-            .signal(signal)
-            .ok_or_else(|| unknown_signal(history, signal))?;
-        Ok(Series::line(name, history.t().to_vec(), values.to_vec()))
+            .signal_named(signal)
+            .map_err(FigureError::UnknownSignal)?;
+        Ok(Series::line(name, history.time().to_vec(), values.to_vec()))
     }
 
     /// Sets the colour (otherwise the next in the palette).
@@ -162,7 +162,10 @@ impl Plot {
 
     /// A plot of signals of a time history against t, x labelled `t (s)`; each signal is a line
     /// named after it.
-    pub fn from_history(history: &TimeHistory, signals: &[&str]) -> Result<Self, FigureError> {
+    pub fn from_history(
+        history: &(impl Signals + ?Sized),
+        signals: &[&str],
+    ) -> Result<Self, FigureError> {
         let mut plot = Plot::new().x_label("t (s)");
         for name in signals {
             plot.series
@@ -529,13 +532,6 @@ impl Plot {
             }
         }
     }
-}
-
-fn unknown_signal(history: &TimeHistory, signal: &str) -> FigureError {
-    let names: Vec<&str> = history.signals().iter().map(|(n, _)| n.as_str()).collect();
-    FigureError::UnknownSignal(crate::params_io::unknown_name_message(
-        "signal", signal, &names,
-    ))
 }
 
 /// A series' style with every choice made.
