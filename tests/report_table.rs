@@ -3,7 +3,15 @@
 //! The paper's values are those of docs/model.md's "Reported results"; "ours" are the starting
 //! point's values quoted there, so every expected difference is worked out by hand here.
 
-use shimmy::report::table::{CaseRow, CaseTable, Comparison, ComparisonTable, Device, Pair};
+use shimmy::report::table::{
+    CaseRow, CaseTable, Comparison, ComparisonTable, Pair, device_compact,
+};
+use shimmy::study::device_opt::Device;
+
+/// A spring ∥ damper device (no inerter: b = 0).
+fn spring_damper(k: f64, c: f64) -> Option<Device> {
+    Some(Device { k, c, b: 0.0 })
+}
 
 fn default_row() -> CaseRow {
     CaseRow {
@@ -11,8 +19,8 @@ fn default_row() -> CaseRow {
         psi_peak: Pair::new(0.01468, 0.015),
         t_settle: Pair::new(0.1106, 0.110),
         improvement: Pair::default(),
-        device: Device::spring_damper(1.85e5, 7.40e3),
-        paper_device: Some(Device::spring_damper(1.85e5, 7.40e3)),
+        device: spring_damper(1.85e5, 7.40e3),
+        paper_device: spring_damper(1.85e5, 7.40e3),
     }
 }
 
@@ -22,8 +30,16 @@ fn s2_row() -> CaseRow {
         psi_peak: Pair::new(0.01088, 0.0108),
         t_settle: Pair::new(0.0962, 0.096),
         improvement: Pair::new(25.87, 28.0),
-        device: Device::with_inerter(2.90e6, 1.50e4, 318.71),
-        paper_device: Some(Device::with_inerter(2.90e6, 1.50e4, 318.71)),
+        device: Some(Device {
+            k: 2.90e6,
+            c: 1.50e4,
+            b: 318.71,
+        }),
+        paper_device: Some(Device {
+            k: 2.90e6,
+            c: 1.50e4,
+            b: 318.71,
+        }),
     }
 }
 
@@ -73,11 +89,7 @@ fn missing_values_print_a_dash() {
         psi_peak: Pair::ours(0.0118),
         t_settle: Pair::ours(0.11),
         improvement: Pair::ours(21.333),
-        device: Device {
-            k: Some(9.9996e4),
-            c: Some(2.0e4),
-            b: None,
-        },
+        device: spring_damper(9.9996e4, 2.0e4),
         ..CaseRow::new("S1 (unconstrained)")
     };
     let table = CaseTable {
@@ -158,9 +170,32 @@ fn markdown_form() {
         .render_markdown();
     let lines: Vec<&str> = md.lines().collect();
     assert_eq!(lines[0], "**Table 3**");
-    assert!(lines[2].starts_with("| case | ψ_peak (rad) ours | ψ_peak (rad) paper |"));
-    assert!(lines[3].starts_with("|---|---:|"));
-    assert!(lines[4].starts_with("| default | 0.01468 | 0.015 | −2.13 | 0.1106 | 0.110 | +0.6 |"));
+    // The cells of a row, without the padding that aligns the columns.
+    let cells = |line: &str| -> Vec<String> {
+        line.trim_matches('|')
+            .split('|')
+            .map(|c| c.trim().to_string())
+            .collect()
+    };
+    assert_eq!(
+        cells(lines[2])[..3],
+        ["case", "ψ_peak (rad) ours", "ψ_peak (rad) paper"]
+    );
+    // The alignment row: the case left (---), the numbers right (---:).
+    let rule = cells(lines[3]);
+    let dashes = |c: &str| c.len() >= 3 && c.chars().all(|ch| ch == '-');
+    assert!(dashes(&rule[0]), "{}", lines[3]);
+    assert!(
+        rule[1].ends_with(':') && dashes(rule[1].trim_end_matches(':')),
+        "{}",
+        lines[3]
+    );
+    assert_eq!(
+        cells(lines[4])[..7],
+        [
+            "default", "0.01468", "0.015", "−2.13", "0.1106", "0.110", "+0.6"
+        ]
+    );
 }
 
 #[test]
@@ -220,5 +255,5 @@ fn pair_arithmetic() {
             .map(|d| (d * 1e6).round()),
         Some(1e7)
     );
-    assert_eq!(Device::default().compact(), "–");
+    assert_eq!(device_compact(None), "–");
 }

@@ -6,8 +6,9 @@ use super::ReproduceArgs;
 use super::options::{self, CliError};
 use crate::gear::{GearParams, Layout};
 use crate::report::svg::{ColourMap, HeatMap, LegendPosition, Plot, Scale, Series};
-use crate::report::table::{CaseRow, CaseTable, Comparison, ComparisonTable, Device, Pair};
+use crate::report::table::{CaseRow, CaseTable, Comparison, ComparisonTable, Pair};
 use crate::report::{self};
+use crate::study::device_opt::Device;
 use crate::study::experiment::TimeHistory;
 use crate::study::paper::{self, Case};
 use crate::study::{self, CaseResult, StudyResults};
@@ -139,13 +140,6 @@ fn case(r: &StudyResults, c: Case) -> &CaseResult {
 }
 
 fn row(c: &CaseResult) -> CaseRow {
-    let device = |k, cc, b: f64| {
-        if b > 0.0 {
-            Device::with_inerter(k, cc, b)
-        } else {
-            Device::spring_damper(k, cc)
-        }
-    };
     CaseRow {
         // An infeasible case's device is the least-violating point found, not an optimum.
         case: if c.feasible {
@@ -163,8 +157,16 @@ fn row(c: &CaseResult) -> CaseRow {
         } else {
             Pair::new(c.improvement_percent, c.paper.improvement_percent)
         },
-        device: device(c.k, c.c, c.b),
-        paper_device: Some(device(c.paper.k, c.paper.c, c.paper.b)),
+        device: Some(Device {
+            k: c.k,
+            c: c.c,
+            b: c.b,
+        }),
+        paper_device: Some(Device {
+            k: c.paper.k,
+            c: c.paper.c,
+            b: c.paper.b,
+        }),
     }
 }
 
@@ -184,7 +186,7 @@ fn print_tables(r: &StudyResults, out: &mut dyn Write) -> Result<(), CliError> {
         row.psi_peak.ours = Some(c.paper_device.psi_peak);
         row.t_settle.ours = c.paper_device.t_settle;
         row.improvement = Pair::default();
-        row.device = row.paper_device.unwrap_or_default();
+        row.device = row.paper_device;
         devices = devices.row(row);
     }
     let default_peak = case(r, Case::Default).psi_peak;

@@ -1,30 +1,40 @@
-//! Terminal (and Markdown) tables comparing our numbers with the paper's.
+//! Terminal (and Markdown) tables comparing our numbers with the paper's; the cells are
+//! formatted here, the layout (column widths, alignment, the spanning group headers, the rules)
+//! is `tabled`'s.
 //!
 //! [`CaseTable`] is the paper's Tables 2 and 3 with our values beside the paper's: for each case
 //! ψ_peak (rad), t_settle (s), the improvement (%) and the device values. The differences are
 //! Δψ = (ours − paper) / paper · 100 % (relative, the paper prints ψ_peak to two or three digits)
 //! and Δt = (ours − paper) · 1000 ms (absolute, the settling-time constraint is absolute).
 //! [`ComparisonTable`] is the same idea for single reported numbers (max Λ, geometry effects).
+//! Device values are the study's [`Device`]; b = 0 means no inerter and prints as absent.
 //!
 //! A missing value (the paper does not report it, or it does not apply) is printed `–`, and so
 //! is any difference that needs it. Paper values are printed in their shortest form, so as the
 //! paper printed them (give them as the paper's literals, e.g. `0.0125`).
 //!
 //! ```
-//! use shimmy::report::table::{CaseRow, CaseTable, Device, Pair};
+//! use shimmy::report::table::{CaseRow, CaseTable, Pair};
+//! use shimmy::study::device_opt::Device;
 //!
 //! let table = CaseTable::new("Table 2: optimisation results").row(CaseRow {
 //!     psi_peak: Pair::new(0.01251, 0.0125),
 //!     t_settle: Pair::new(0.1044, 0.105),
 //!     improvement: Pair::new(16.6, 16.67),
-//!     device: Device::spring_damper(1.11e5, 1.44e4),
+//!     device: Some(Device { k: 1.11e5, c: 1.44e4, b: 0.0 }),
 //!     ..CaseRow::new("S1")
 //! });
 //! println!("{table}");
 //! assert!(table.render().contains("−0.6")); // Δt = 0.1044 − 0.105 s = −0.6 ms
 //! ```
 
+use crate::study::device_opt::Device;
 use std::fmt;
+use tabled::builder::Builder;
+use tabled::grid::config::Offset;
+use tabled::settings::object::{Columns, Rows};
+use tabled::settings::style::{HorizontalLine, LineChar};
+use tabled::settings::{Alignment, Padding, Span, Style};
 
 /// Our value and the paper's for one quantity; either may be missing.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -72,49 +82,19 @@ impl Pair {
     }
 }
 
-/// A device's values: spring k (N m/rad), damper c (N m s/rad), inerter b (kg m²); `None` for an
-/// element the layout does not have.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Device {
-    /// Spring stiffness k, N m/rad.
-    pub k: Option<f64>,
-    /// Damping c, N m s/rad.
-    pub c: Option<f64>,
-    /// Inertance b, kg m².
-    pub b: Option<f64>,
-}
-
-impl Device {
-    /// A spring ∥ damper device (the default damper, S1).
-    pub fn spring_damper(k: f64, c: f64) -> Self {
-        Device {
-            k: Some(k),
-            c: Some(c),
-            b: None,
+/// The compact form of a device, e.g. `k=1.85e5 c=7.40e3` (b left out when 0, no inerter);
+/// `–` for none.
+pub fn device_compact(device: Option<&Device>) -> String {
+    device.map_or(MISSING.to_string(), |d| {
+        let mut parts = vec![
+            format!("k={}", device_value(d.k)),
+            format!("c={}", device_value(d.c)),
+        ];
+        if d.b != 0.0 {
+            parts.push(format!("b={}", device_value(d.b)));
         }
-    }
-
-    /// A spring ∥ damper ∥ inerter device (S2).
-    pub fn with_inerter(k: f64, c: f64, b: f64) -> Self {
-        Device {
-            k: Some(k),
-            c: Some(c),
-            b: Some(b),
-        }
-    }
-
-    /// Compact form, e.g. `k=1.85e5 c=7.40e3` (absent elements left out; `–` if none).
-    pub fn compact(&self) -> String {
-        let parts: Vec<String> = [("k", self.k), ("c", self.c), ("b", self.b)]
-            .into_iter()
-            .filter_map(|(n, v)| v.map(|v| format!("{n}={}", device_value(v))))
-            .collect();
-        if parts.is_empty() {
-            MISSING.to_string()
-        } else {
-            parts.join(" ")
-        }
-    }
+        parts.join(" ")
+    })
 }
 
 /// One case (a row of Table 2 or 3): ours beside the paper's.
@@ -128,8 +108,8 @@ pub struct CaseRow {
     pub t_settle: Pair,
     /// Improvement of ψ_peak over the default damper, %.
     pub improvement: Pair,
-    /// Our device values.
-    pub device: Device,
+    /// Our device values, if any.
+    pub device: Option<Device>,
     /// The paper's device values, if it reports them.
     pub paper_device: Option<Device>,
 }
@@ -142,7 +122,7 @@ impl CaseRow {
             psi_peak: Pair::default(),
             t_settle: Pair::default(),
             improvement: Pair::default(),
-            device: Device::default(),
+            device: None,
             paper_device: None,
         }
     }
@@ -215,12 +195,12 @@ impl CaseTable {
                     opt(r.t_settle.difference(), |d| signed(d * 1000.0, 1)),
                     opt(r.improvement.ours, |v| minus(&format!("{v:.2}"))),
                     opt(r.improvement.paper, |v| shortest_with(v, 1)),
-                    opt(r.device.k, device_value),
-                    opt(r.device.c, device_value),
-                    opt(r.device.b, device_value),
+                    opt(r.device.map(|d| d.k), device_value),
+                    opt(r.device.map(|d| d.c), device_value),
+                    opt(r.device.map(|d| d.b).filter(|b| *b != 0.0), device_value),
                 ];
                 if show_paper_device {
-                    cells.push(r.paper_device.map_or(MISSING.into(), |d| d.compact()));
+                    cells.push(device_compact(r.paper_device.as_ref()));
                 }
                 cells
             })
@@ -465,7 +445,7 @@ impl Column {
     }
 }
 
-/// Text cells laid out in aligned columns.
+/// Text cells for `tabled` to lay out, with a title above and notes below.
 struct TextTable {
     title: Option<String>,
     columns: Vec<Column>,
@@ -473,92 +453,64 @@ struct TextTable {
     notes: Vec<String>,
 }
 
-const GAP: &str = "  ";
-
-fn width(s: &str) -> usize {
-    s.chars().count()
-}
-
-fn pad(s: &str, w: usize, right: bool) -> String {
-    let fill = " ".repeat(w.saturating_sub(width(s)));
-    if right {
-        format!("{fill}{s}")
-    } else {
-        format!("{s}{fill}")
-    }
-}
-
 impl TextTable {
-    /// Runs of adjacent columns sharing a group: (group, first column, one past the last).
+    /// Runs of adjacent columns sharing a non-empty group: (group, first column, count).
     fn groups(&self) -> Vec<(&'static str, usize, usize)> {
         let mut spans: Vec<(&'static str, usize, usize)> = Vec::new();
         for (i, c) in self.columns.iter().enumerate() {
             match spans.last_mut() {
-                Some((g, _, end)) if *g == c.group && !c.group.is_empty() => *end = i + 1,
-                _ => spans.push((c.group, i, i + 1)),
+                Some((g, _, n)) if *g == c.group => *n += 1,
+                _ if c.group.is_empty() => {}
+                _ => spans.push((c.group, i, 1)),
             }
         }
         spans
     }
 
-    fn render_text(&self) -> String {
-        let mut widths: Vec<usize> = self.columns.iter().map(|c| width(c.header)).collect();
-        for row in &self.rows {
-            for (w, cell) in widths.iter_mut().zip(row) {
-                *w = (*w).max(width(cell));
+    /// Right-aligns the right columns (body and header).
+    fn align(&self, table: &mut tabled::Table) {
+        for (i, c) in self.columns.iter().enumerate() {
+            if c.right {
+                table.modify(Columns::one(i), Alignment::right());
             }
         }
-        // A group header wider than its columns widens the last of them.
+    }
+
+    /// Plain text: the group headers centred over their columns, the headers, a rule, the
+    /// rows, a rule; columns two spaces apart, the first flush left.
+    fn render_text(&self) -> String {
         let groups = self.groups();
-        for &(group, start, end) in &groups {
-            let span: usize =
-                widths[start..end].iter().sum::<usize>() + GAP.len() * (end - start - 1);
-            if width(group) > span {
-                widths[end - 1] += width(group) - span;
-            }
+        let mut builder = Builder::default();
+        if !groups.is_empty() {
+            builder.push_record(self.columns.iter().map(|c| c.group));
+        }
+        builder.push_record(self.columns.iter().map(|c| c.header));
+        for row in &self.rows {
+            builder.push_record(row.iter().map(String::as_str));
+        }
+        let head = if groups.is_empty() { 1 } else { 2 };
+        let mut table = builder.build();
+        table
+            .with(
+                Style::empty()
+                    .horizontals([(head, HorizontalLine::new('─'))])
+                    .bottom('─'),
+            )
+            .with(Padding::new(0, 2, 0, 0))
+            .modify(Columns::last(), Padding::zero());
+        self.align(&mut table);
+        for &(_, start, n) in &groups {
+            table.modify((0, start), Span::column(n as isize));
+        }
+        if !groups.is_empty() {
+            table.modify(Rows::first(), Alignment::center());
         }
         let mut out = String::new();
         if let Some(title) = &self.title {
             out.push_str(title);
             out.push('\n');
         }
-        if groups.iter().any(|(g, _, _)| !g.is_empty()) {
-            let line: Vec<String> = groups
-                .iter()
-                .map(|&(group, start, end)| {
-                    let span =
-                        widths[start..end].iter().sum::<usize>() + GAP.len() * (end - start - 1);
-                    let left = (span - width(group)) / 2;
-                    pad(&format!("{}{group}", " ".repeat(left)), span, false)
-                })
-                .collect();
-            out.push_str(line.join(GAP).trim_end());
-            out.push('\n');
-        }
-        let header: Vec<String> = self
-            .columns
-            .iter()
-            .zip(&widths)
-            .map(|(c, &w)| pad(c.header, w, c.right))
-            .collect();
-        out.push_str(header.join(GAP).trim_end());
-        out.push('\n');
-        let total = widths.iter().sum::<usize>() + GAP.len() * (widths.len() - 1);
-        let rule = "─".repeat(total);
-        out.push_str(&rule);
-        out.push('\n');
-        for row in &self.rows {
-            let cells: Vec<String> = self
-                .columns
-                .iter()
-                .zip(&widths)
-                .zip(row)
-                .map(|((c, &w), cell)| pad(cell, w, c.right))
-                .collect();
-            out.push_str(cells.join(GAP).trim_end());
-            out.push('\n');
-        }
-        out.push_str(&rule);
+        out.push_str(&table.to_string());
         out.push('\n');
         for note in &self.notes {
             out.push_str(note);
@@ -567,33 +519,34 @@ impl TextTable {
         out
     }
 
+    /// A Markdown table: one header row (group and header joined), the alignment row
+    /// (`---:` for right-aligned columns), the rows (`|` escaped).
     fn render_markdown(&self) -> String {
+        let mut builder = Builder::default();
+        builder.push_record(self.columns.iter().map(|c| {
+            if c.group.is_empty() {
+                c.header.to_string()
+            } else {
+                format!("{} {}", c.group, c.header)
+            }
+        }));
+        for row in &self.rows {
+            builder.push_record(row.iter().map(|c| c.replace('|', "\\|")));
+        }
+        let mut table = builder.build();
+        table.with(Style::markdown());
+        self.align(&mut table);
+        for (i, c) in self.columns.iter().enumerate() {
+            if c.right {
+                table.modify((1, i), LineChar::horizontal(':', Offset::End(0)));
+            }
+        }
         let mut out = String::new();
         if let Some(title) = &self.title {
             out.push_str(&format!("**{title}**\n\n"));
         }
-        let headers: Vec<String> = self
-            .columns
-            .iter()
-            .map(|c| {
-                if c.group.is_empty() {
-                    c.header.to_string()
-                } else {
-                    format!("{} {}", c.group, c.header)
-                }
-            })
-            .collect();
-        out.push_str(&format!("| {} |\n", headers.join(" | ")));
-        let rules: Vec<&str> = self
-            .columns
-            .iter()
-            .map(|c| if c.right { "---:" } else { "---" })
-            .collect();
-        out.push_str(&format!("|{}|\n", rules.join("|")));
-        for row in &self.rows {
-            let cells: Vec<String> = row.iter().map(|c| c.replace('|', "\\|")).collect();
-            out.push_str(&format!("| {} |\n", cells.join(" | ")));
-        }
+        out.push_str(&table.to_string());
+        out.push('\n');
         for note in &self.notes {
             out.push_str(&format!("\n{note}\n"));
         }
