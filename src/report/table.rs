@@ -459,7 +459,7 @@ impl TextTable {
         let mut spans: Vec<(&'static str, usize, usize)> = Vec::new();
         for (i, c) in self.columns.iter().enumerate() {
             match spans.last_mut() {
-                Some((g, _, n)) if *g == c.group => *n += 1,
+                Some((g, start, n)) if *g == c.group && *start + *n == i => *n += 1,
                 _ if c.group.is_empty() => {}
                 _ => spans.push((c.group, i, 1)),
             }
