@@ -40,19 +40,9 @@ pub fn write_line(out: &mut dyn Write, line: &str) -> Result<(), CliError> {
     writeln!(out, "{line}").map_err(CliError::from)
 }
 
-/// The report's time history of every state.
-pub fn to_report(h: &TimeHistory) -> Result<report::TimeHistory, CliError> {
-    let mut out = report::TimeHistory::new(h.t.clone()).map_err(CliError::from)?;
-    for (j, name) in h.names.iter().enumerate() {
-        out.push(name.as_str(), h.states.iter().map(|row| row[j]).collect())
-            .map_err(CliError::from)?;
-    }
-    Ok(out)
-}
-
 /// Writes `h` (t and every state) as CSV.
 pub fn write_csv(h: &TimeHistory, path: &Path) -> Result<(), CliError> {
-    report::csv::write_file(&to_report(h)?, path).map_err(CliError::from)
+    report::csv::write_file(h, path).map_err(CliError::from)
 }
 
 /// Values by name, in the model's order; one JSON object (`{"k": 1.85e5, "c": 7400.0}`).

@@ -6,8 +6,9 @@ use super::ReproduceArgs;
 use super::options::{self, CliError};
 use crate::gear::{GearParams, Layout};
 use crate::report::svg::{ColourMap, HeatMap, LegendPosition, Plot, Scale, Series};
-use crate::report::table::{CaseRow, CaseTable, Comparison, ComparisonTable, Device, Pair};
+use crate::report::table::{CaseRow, CaseTable, Comparison, ComparisonTable, Pair};
 use crate::report::{self};
+use crate::study::device_opt::Device;
 use crate::study::experiment::TimeHistory;
 use crate::study::paper::{self, Case};
 use crate::study::{self, CaseResult, StudyResults};
@@ -140,13 +141,6 @@ fn case(r: &StudyResults, c: Case) -> &CaseResult {
 }
 
 fn row(c: &CaseResult) -> CaseRow {
-    let device = |k, cc, b: f64| {
-        if b > 0.0 {
-            Device::with_inerter(k, cc, b)
-        } else {
-            Device::spring_damper(k, cc)
-        }
-    };
     CaseRow {
         // An infeasible case's device is the least-violating point found, not an optimum.
         case: if c.feasible {
@@ -164,8 +158,16 @@ fn row(c: &CaseResult) -> CaseRow {
         } else {
             Pair::new(c.improvement_percent, c.paper.improvement_percent)
         },
-        device: device(c.k, c.c, c.b),
-        paper_device: Some(device(c.paper.k, c.paper.c, c.paper.b)),
+        device: Some(Device {
+            k: c.k,
+            c: c.c,
+            b: c.b,
+        }),
+        paper_device: Some(Device {
+            k: c.paper.k,
+            c: c.paper.c,
+            b: c.paper.b,
+        }),
     }
 }
 
@@ -185,7 +187,7 @@ fn print_tables(r: &StudyResults, out: &mut dyn Write) -> Result<(), CliError> {
         row.psi_peak.ours = Some(c.paper_device.psi_peak);
         row.t_settle.ours = c.paper_device.t_settle;
         row.improvement = Pair::default();
-        row.device = row.paper_device.unwrap_or_default();
+        row.device = row.paper_device;
         devices = devices.row(row);
     }
     let default_peak = case(r, Case::Default).psi_peak;
@@ -268,12 +270,12 @@ fn print_tables(r: &StudyResults, out: &mut dyn Write) -> Result<(), CliError> {
 
 /// max_t |v₁(case) − v₁(default)| / max_t |v₁(default)| (v₁ = σ α: σ cancels).
 fn v1_difference(r: &StudyResults, name: &str) -> Option<f64> {
-    let base = history(r, "default")?.column("alpha")?;
-    let other = history(r, name)?.column("alpha")?;
+    let base = history(r, "default")?.signal("alpha")?;
+    let other = history(r, name)?.signal("alpha")?;
     let scale = base.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     let diff = base
         .iter()
-        .zip(&other)
+        .zip(other)
         .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
     (scale > 0.0).then(|| diff / scale)
 }
@@ -337,8 +339,8 @@ fn write_json(r: &StudyResults, gear: &GearParams, path: &Path) -> Result<(), Cl
 }
 
 fn write_csv_with_v1(h: &TimeHistory, gear: &GearParams, path: &Path) -> Result<(), CliError> {
-    let mut rh = super::output::to_report(h)?;
-    if let Some(alpha) = h.column("alpha") {
+    let mut rh = h.clone();
+    if let Some(alpha) = h.signal("alpha") {
         rh.push("v1", alpha.iter().map(|a| gear.sigma * a).collect())
             .map_err(CliError::from)?;
     }
@@ -354,7 +356,11 @@ fn history<'a>(r: &'a StudyResults, name: &str) -> Option<&'a TimeHistory> {
 
 fn psi_series(r: &StudyResults, name: &str, label: &str) -> Option<Series> {
     let h = history(r, name)?;
-    Some(Series::line(label, h.t.clone(), h.column("psi")?))
+    Some(Series::line(
+        label,
+        h.t().to_vec(),
+        h.signal("psi")?.to_vec(),
+    ))
 }
 
 fn write_figures(r: &StudyResults, gear: &GearParams, dir: &Path) -> Result<(), CliError> {
@@ -421,10 +427,10 @@ fn write_figures(r: &StudyResults, gear: &GearParams, dir: &Path) -> Result<(), 
         ("s1_dagger", Case::S1Dagger),
         ("s2_dagger", Case::S2Dagger),
     ] {
-        if let Some((h, alpha)) = history(r, name).and_then(|h| Some((h, h.column("alpha")?))) {
+        if let Some((h, alpha)) = history(r, name).and_then(|h| Some((h, h.signal("alpha")?))) {
             v1.push_series(Series::line(
                 case(r, c).label,
-                h.t.clone(),
+                h.t().to_vec(),
                 alpha.iter().map(|a| gear.sigma * a).collect(),
             ));
         }

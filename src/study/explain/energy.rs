@@ -303,12 +303,14 @@ pub fn budget(
     let (k_phi, k_v, s, tau1, zeta) = (p("k_phi")?, p("k_v")?, p("s")?, p("tau1")?, p("zeta_n")?);
     let (c_psi, c_phi, c_fa, c_ma, r) = (p("c_psi")?, p("c_phi")?, p("C_Fa")?, p("C_Ma")?, p("r")?);
     let h = experiment.time_history_of(model, SAMPLES)?;
-    let names = &h.names;
-    let at = |n: &str| names.iter().position(|x| x == n).ok_or_else(|| missing(n));
+    let names = h.names();
+    let at = |n: &str| names.iter().position(|x| *x == n).ok_or_else(|| missing(n));
     let (eta, phi, alpha) = (at("eta")?, at("phi")?, at("alpha")?);
     let (d_psi, d_eta, d_phi) = (at("d_psi")?, at("d_eta")?, at("d_phi")?);
     let a = model.state_matrix()?;
-    let coordinates = PathCoordinates::new(model, &coords, &a, names).map_err(|e| missing(&e))?;
+    let state_names: Vec<String> = names.iter().map(|n| n.to_string()).collect();
+    let coordinates =
+        PathCoordinates::new(model, &coords, &a, &state_names).map_err(|e| missing(&e))?;
     let apply = |m: &DMatrix<f64>, x: &[f64]| -> Vec<f64> {
         (0..m.nrows())
             .map(|i| (0..m.ncols()).map(|j| m[(i, j)] * x[j]).sum())
@@ -338,7 +340,8 @@ pub fn budget(
         t + gear_v + path_energy
     };
     let mut series = [Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new()];
-    for x in &h.states {
+    let states: Vec<Vec<f64>> = (0..h.len()).filter_map(|i| h.sample(i)).collect();
+    for x in &states {
         let (dp, de, dh) = (x[d_psi], x[d_eta], x[d_phi]);
         let v = rates(x);
         let device_power: f64 = path
@@ -353,10 +356,10 @@ pub fn budget(
         let yc = (f_a + r * f_a1) * de + r * dh + e * dp;
         series[4].push(-2.0 * x[alpha] * (c_fa * yc + c_ma * dp));
     }
-    let dt = h.t[1] - h.t[0];
+    let dt = h.t()[1] - h.t()[0];
     let [device_dampers, c_psi_d, c_phi_d, lateral, tyre] = series.map(|y| simpson(&y, dt));
-    let first = h.states.first().map(|x| stored(x)).unwrap_or(0.0);
-    let last = h.states.last().map(|x| stored(x)).unwrap_or(0.0);
+    let first = states.first().map(|x| stored(x)).unwrap_or(0.0);
+    let last = states.last().map(|x| stored(x)).unwrap_or(0.0);
     let dissipated = device_dampers + c_psi_d + c_phi_d + lateral;
     Ok(EnergyBudget {
         device_dampers,
