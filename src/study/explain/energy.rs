@@ -158,7 +158,7 @@ impl PathCoordinates {
             r[s] = 1.0;
             r
         };
-        let (names, position, rate) = match model.derivation() {
+        let (names, all) = match model.derivation() {
             Some(r) => derivation_coordinates(model, r, &row_of_a, &unit, n)?,
             None => {
                 let mut p = DMatrix::zeros(coords.len(), n);
@@ -172,7 +172,13 @@ impl PathCoordinates {
                     p.set_row(i, &unit(s));
                     v.set_row(i, &d.map_or_else(|| row_of_a(s), unit));
                 }
-                (coords.to_vec(), p, v)
+                (
+                    coords.to_vec(),
+                    PathCoordinates {
+                        position: p,
+                        rate: v,
+                    },
+                )
             }
         };
         let mut p = DMatrix::zeros(coords.len(), n);
@@ -182,8 +188,8 @@ impl PathCoordinates {
                 .iter()
                 .position(|x| x == c)
                 .ok_or_else(|| format!("the coordinate '{c}'"))?;
-            p.set_row(i, &position.row(j));
-            v.set_row(i, &rate.row(j));
+            p.set_row(i, &all.position.row(j));
+            v.set_row(i, &all.rate.row(j));
         }
         Ok(PathCoordinates {
             position: p,
@@ -199,7 +205,7 @@ fn derivation_coordinates(
     row_of_a: &dyn Fn(usize) -> nalgebra::RowDVector<f64>,
     unit: &dyn Fn(usize) -> nalgebra::RowDVector<f64>,
     n: usize,
-) -> Result<(Vec<String>, DMatrix<f64>, DMatrix<f64>), String> {
+) -> Result<(Vec<String>, PathCoordinates), String> {
     use model_spec::expr::{Expr, Sym};
     let sys = &r.system;
     let base: Vec<f64> = sys.params[..sys.n_base]
@@ -266,8 +272,10 @@ fn derivation_coordinates(
     }
     Ok((
         sys.coords.iter().map(|c| c.name.clone()).collect(),
-        DMatrix::from_rows(&position),
-        DMatrix::from_rows(&rate),
+        PathCoordinates {
+            position: DMatrix::from_rows(&position),
+            rate: DMatrix::from_rows(&rate),
+        },
     ))
 }
 
