@@ -9,6 +9,10 @@
 //! reciprocal, repeated parameter products — are computed once (`model_spec::cse`). `rhs` then does state arithmetic only: for a linear model the unrolled product of
 //! A's structurally non-zero entries with x (entries ±1 without a multiplication), or a dense
 //! matrix-vector product when A is large and dense.
+//!
+//! A linear model also gets `state_matrix_derivative(param)`: ∂A/∂p for each base parameter,
+//! differentiated symbolically from A (through the derived parameters) and evaluated on call,
+//! so that construction, the optimisers' hot path, costs nothing more.
 
 use std::collections::BTreeMap;
 
@@ -496,11 +500,14 @@ pub fn expand(model: &Model, red: &Reduced) -> TokenStream {
             quote!(dx.gemv(1.0, &self.a, x, 0.0);)
         };
         jacobian_body = quote!(self.a);
+        let derivative = derivative_items(red);
         linear_items = quote!(
             /// The state matrix A of x′ = A x (precomputed at construction).
             pub fn state_matrix(&self) -> ::nalgebra::SMatrix<f64, #n, #n> {
                 self.a
             }
+
+            #derivative
         );
     } else {
         let mut stmts = Vec::new();
@@ -847,4 +854,111 @@ fn bound_tokens(m: &Model, p: &model_spec::lagrange::ParamInfo) -> TokenStream {
         Bound::Positive => quote!(::model_spec::runtime::Bound::Positive),
         Bound::NonNegative => quote!(::model_spec::runtime::Bound::NonNegative),
     }
+}
+
+/// `state_matrix_derivative(param)`: ∂A/∂p for each base parameter, from the symbolic
+/// derivative of A ([`Reduced::state_matrix_derivative`]) as one straight-line program per
+/// parameter (shared subexpressions once, `model_spec::cse`), evaluated on call from the
+/// model's parameters and derived values. Rows of numeric blocks: ∂Z = J⁻¹(∂R − ∂J Z).
+fn derivative_items(red: &Reduced) -> TokenStream {
+    let sys = &red.system;
+    let n = red.states.len();
+    let leaf = |s: &Sym| match s {
+        Sym::Param(i) if (*i as usize) < sys.n_base => {
+            let f = format_ident!("{}", sys.params[*i as usize].name);
+            quote!(self.params.#f)
+        }
+        Sym::Param(i) => {
+            let k = *i as usize - sys.n_base;
+            quote!(self.derived[#k])
+        }
+        // A's coefficients are taken at t = 0, as in `new`; they hold no state.
+        Sym::Time => quote!(0.0f64),
+        Sym::Coord(..) => quote!(f64::NAN),
+    };
+    let nb = sys.n_base;
+    let mut arms = Vec::new();
+    for param in 0..sys.n_base {
+        let Some(d) = red.state_matrix_derivative(param) else {
+            continue;
+        };
+        let mut exprs = Vec::new();
+        let mut entries = Vec::new();
+        for (i, row) in d.rows.iter().enumerate() {
+            for (j, e) in row.iter().flatten().enumerate() {
+                if !e.is_zero() {
+                    entries.push((i, j, exprs.len()));
+                    exprs.push(e.clone());
+                }
+            }
+        }
+        // Per numeric block: indices of J, ∂J, R, ∂R in `exprs` (row-major).
+        let lin = red
+            .linear
+            .as_ref()
+            .expect("derivatives exist only for linear models");
+        let mut blocks = Vec::new();
+        for ((b, jr), (djm, drm)) in red.numeric.iter().zip(&lin.block_jacobians).zip(&d.blocks) {
+            let mut add = |m: &[Vec<Expr>]| -> Vec<usize> {
+                m.iter()
+                    .flatten()
+                    .map(|e| {
+                        exprs.push(e.clone());
+                        exprs.len() - 1
+                    })
+                    .collect()
+            };
+            let idx = [add(&b.matrix), add(djm), add(jr), add(drm)];
+            blocks.push((b.states.clone(), idx));
+        }
+        if entries.is_empty() && blocks.is_empty() {
+            continue;
+        }
+        let prog = Program::compile(&exprs);
+        let (lets, vals) = render(&prog, &leaf);
+        let sets = entries.iter().map(|&(i, j, k)| {
+            let v = &vals[k];
+            quote!(__d[(#i, #j)] = #v;)
+        });
+        let block_code = blocks.iter().map(|(states, idx)| {
+            let m = states.len();
+            let [jm, djm, rm, drm] = idx
+                .clone()
+                .map(|ix| ix.into_iter().map(|k| vals[k].clone()).collect::<Vec<_>>());
+            let rows = states
+                .iter()
+                .enumerate()
+                .map(|(k, s)| quote!(__d.set_row(#s, &__dz.row(#k));));
+            quote!({
+                let __jm = ::nalgebra::SMatrix::<f64, #m, #m>::from_row_slice(&[#(#jm),*]);
+                let __djm = ::nalgebra::SMatrix::<f64, #m, #m>::from_row_slice(&[#(#djm),*]);
+                let __rm = ::nalgebra::SMatrix::<f64, #m, #n>::from_row_slice(&[#(#rm),*]);
+                let __drm = ::nalgebra::SMatrix::<f64, #m, #n>::from_row_slice(&[#(#drm),*]);
+                let __lu = __jm.lu();
+                let __z = __lu.solve(&__rm)?;
+                let __dz = __lu.solve(&(__drm - __djm * __z))?;
+                #(#rows)*
+            })
+        });
+        arms.push(quote!(#param => {
+            #(#lets)*
+            #(#sets)*
+            #(#block_code)*
+        }));
+    }
+    quote!(
+        /// ∂A/∂p at the current parameters for the base parameter `param` (its index in
+        /// the parameter struct's `PARAM_NAMES`), derived symbolically from A; `None` if
+        /// `param` is out of range or a numeric mass-matrix block is singular.
+        #[allow(non_snake_case, unused_variables, unused_parens, unused_mut, clippy::all)]
+        pub fn state_matrix_derivative(&self, param: usize) -> ::core::option::Option<::nalgebra::SMatrix<f64, #n, #n>> {
+            let mut __d = ::nalgebra::SMatrix::<f64, #n, #n>::zeros();
+            match param {
+                #(#arms)*
+                __p if __p < #nb => {}
+                _ => return ::core::option::Option::None,
+            }
+            ::core::option::Option::Some(__d)
+        }
+    )
 }
