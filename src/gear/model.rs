@@ -13,8 +13,9 @@
 //! once on the state count with [`with_state_count!`](crate::with_state_count), running the
 //! solver's `SMatrix` code on a [`FixedLinear`].
 //!
-//! New capabilities (e.g. ∂A/∂p) are added as provided methods, so existing implementations
-//! keep compiling.
+//! New capabilities are added as provided methods, so existing implementations keep
+//! compiling: ∂A/∂p ([`GearModel::state_matrix_derivative_into`], exact, derived symbolically
+//! by `model!` for compiled models and from the run-time derivation otherwise) is one.
 
 use model_spec::runtime::{ParamError, suggest};
 use nalgebra::{DMatrix, SMatrix, SVector};
@@ -44,6 +45,15 @@ pub enum ModelError {
     /// An output the study needs is not defined by this model.
     #[error("the model defines no output '{0}' (it lacks the states or parameters it needs)")]
     NoOutput(&'static str),
+    /// The model gives no exact ∂A/∂p for this parameter (not one of its parameters, or a
+    /// model without symbolic derivatives).
+    #[error("{model} gives no exact state-matrix derivative for parameter '{param}'")]
+    NoDerivative {
+        /// The model's name.
+        model: String,
+        /// The parameter.
+        param: String,
+    },
 }
 
 /// A linear output y = Σ wᵢ xᵢ.
@@ -98,6 +108,16 @@ pub trait GearModel: fmt::Debug {
     /// exist).
     fn outputs(&self) -> Vec<Output> {
         fokker_outputs(self)
+    }
+
+    /// ∂A/∂p for parameter `name` at the current parameters, row-major into `out` (n × n),
+    /// exact (from the symbolic A). The default: [`ModelError::NoDerivative`].
+    fn state_matrix_derivative_into(&self, name: &str, out: &mut [f64]) -> Result<(), ModelError> {
+        let _ = out;
+        Err(ModelError::NoDerivative {
+            model: self.name(),
+            param: name.to_string(),
+        })
     }
 
     /// Sets several parameters; the first failure is returned.
@@ -249,6 +269,9 @@ pub trait CompiledSpec: Clone + fmt::Debug + 'static {
     fn build(p: Self::Params) -> Result<Self, ParamError>;
     /// A, row-major.
     fn state_matrix_rows(&self, a: &mut [f64]);
+    /// ∂A/∂p for parameter index `param` (of [`CompiledSpec::param_names`]), row-major; false
+    /// if there is none (index out of range, singular block).
+    fn state_matrix_derivative_rows(&self, param: usize, a: &mut [f64]) -> bool;
     /// The initial state.
     fn initial(&self) -> Vec<f64>;
 }
@@ -276,6 +299,17 @@ macro_rules! compiled_gear_model {
                         a[i * $ty::N_STATES + j] = m[(i, j)];
                     }
                 }
+            }
+            fn state_matrix_derivative_rows(&self, param: usize, a: &mut [f64]) -> bool {
+                let Some(m) = self.state_matrix_derivative(param) else {
+                    return false;
+                };
+                for i in 0..$ty::N_STATES {
+                    for j in 0..$ty::N_STATES {
+                        a[i * $ty::N_STATES + j] = m[(i, j)];
+                    }
+                }
+                true
             }
             fn initial(&self) -> Vec<f64> { self.initial_state().iter().copied().collect() }
         }
@@ -344,6 +378,16 @@ impl<M: CompiledSpec> GearModel for Compiled<M> {
     fn state_matrix_into(&self, a: &mut [f64]) -> Result<(), ModelError> {
         self.model.state_matrix_rows(a);
         Ok(())
+    }
+    fn state_matrix_derivative_into(&self, name: &str, out: &mut [f64]) -> Result<(), ModelError> {
+        let i = M::param_names().iter().position(|n| *n == name);
+        if i.is_some_and(|i| self.model.state_matrix_derivative_rows(i, out)) {
+            return Ok(());
+        }
+        Err(ModelError::NoDerivative {
+            model: M::NAME.to_string(),
+            param: name.to_string(),
+        })
     }
     fn initial_state(&self) -> Vec<f64> {
         self.model.initial()

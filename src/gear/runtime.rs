@@ -10,15 +10,19 @@
 //!
 //! [`RuntimeGear`] derives the spec once (`model_spec::derive`: Lagrange's equations and the
 //! first-order form, symbolic) and evaluates A(p) by interpreting the linear form; callers
-//! fetch A once per parameter set and run the solver's static-size code on it.
+//! fetch A once per parameter set and run the solver's static-size code on it. ∂A/∂p is the
+//! symbolic derivative of the same form (`model_spec::sensitivity`), differentiated once per
+//! parameter on first use ([`DerivativeCache`]) and evaluated at the current values.
 
 use crate::gear::compiled::Fokker100S1Params;
 use crate::gear::model::{GearModel, ModelError, unknown_param};
 use model_spec::network::Device;
 use model_spec::runtime::{Bound, ParamError, check_bounded};
+use model_spec::sensitivity::StateMatrixDerivative;
 use model_spec::spec::Spec;
 use model_spec::{Reduced, SpecError};
 use model_syntax::{Diagnostic, ParsedDevice};
+use std::cell::OnceCell;
 use std::rc::Rc;
 
 /// The gear's spec text with its slots (see the module docs).
@@ -174,6 +178,7 @@ pub struct RuntimeGear {
     device_params: Vec<String>,
     reduced: Rc<Reduced>,
     params: DerivedValues,
+    derivatives: DerivativeCache,
 }
 
 impl RuntimeGear {
@@ -204,6 +209,7 @@ impl RuntimeGear {
                 bounds: base.iter().map(|p| bound_of(&p.name)).collect(),
                 values: reduced.system.defaults(),
             },
+            derivatives: DerivativeCache::new(reduced.system.n_base),
             reduced: Rc::new(reduced),
         };
         gear.state_matrix()?;
@@ -250,6 +256,10 @@ impl GearModel for RuntimeGear {
     }
     fn state_matrix_into(&self, a: &mut [f64]) -> Result<(), ModelError> {
         state_matrix_rows(&self.reduced, &self.params.values, &self.name(), a)
+    }
+    fn state_matrix_derivative_into(&self, name: &str, out: &mut [f64]) -> Result<(), ModelError> {
+        self.derivatives
+            .rows(&self.reduced, &self.params, name, &self.name(), out)
     }
     fn initial_state(&self) -> Vec<f64> {
         self.reduced.initial.clone()
@@ -323,4 +333,63 @@ pub fn state_matrix_rows(
         }
     }
     Ok(())
+}
+
+/// The symbolic ∂A/∂p of a run-time derivation, differentiated once per parameter on first
+/// use and shared by the model's clones; evaluated at the current values on every call.
+#[derive(Debug, Clone)]
+pub struct DerivativeCache(Rc<Vec<OnceCell<Option<StateMatrixDerivative>>>>);
+
+impl DerivativeCache {
+    /// An empty cache for `n_base` base parameters.
+    pub fn new(n_base: usize) -> Self {
+        DerivativeCache(Rc::new((0..n_base).map(|_| OnceCell::new()).collect()))
+    }
+
+    /// ∂A/∂p for parameter `name` of `params` (base parameters of `reduced`, in order) at
+    /// their values, row-major into `out`; a name that is not a parameter, a singular block or
+    /// a non-finite entry is an error naming `model` and the parameter.
+    pub fn rows(
+        &self,
+        reduced: &Reduced,
+        params: &DerivedValues,
+        name: &str,
+        model: &str,
+        out: &mut [f64],
+    ) -> Result<(), ModelError> {
+        let none = || ModelError::NoDerivative {
+            model: model.to_string(),
+            param: name.to_string(),
+        };
+        let i = params
+            .names
+            .iter()
+            .position(|n| n == name)
+            .ok_or_else(none)?;
+        let d = self
+            .0
+            .get(i)
+            .ok_or_else(none)?
+            .get_or_init(|| reduced.state_matrix_derivative(i));
+        let rows = d
+            .as_ref()
+            .and_then(|d| reduced.eval_state_matrix_derivative(d, &params.values))
+            .ok_or_else(none)?;
+        let n = rows.len();
+        for (r, row) in rows.iter().enumerate() {
+            for (c, v) in row.iter().enumerate() {
+                if !v.is_finite() {
+                    return Err(ModelError::StateMatrix {
+                        model: model.to_string(),
+                        why: format!(
+                            "entry ({}, {}) of its derivative by '{name}' is not finite",
+                            reduced.states[r].name, reduced.states[c].name
+                        ),
+                    });
+                }
+                out[r * n + c] = *v;
+            }
+        }
+        Ok(())
+    }
 }

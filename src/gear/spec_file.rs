@@ -12,7 +12,7 @@
 //! `FILE:line:col` ([`model_syntax::Diagnostic`]).
 
 use crate::gear::model::{GearModel, ModelError, Output, fokker_outputs, unknown_param};
-use crate::gear::runtime::DerivedValues;
+use crate::gear::runtime::{DerivativeCache, DerivedValues};
 use model_spec::Reduced;
 use model_spec::runtime::suggest;
 use model_syntax::{Diagnostic, Location, ParsedSpec};
@@ -80,6 +80,7 @@ pub struct SpecFileGear {
     model_name: String,
     reduced: Rc<Reduced>,
     params: DerivedValues,
+    derivatives: DerivativeCache,
     output: String,
     output_state: usize,
 }
@@ -135,6 +136,7 @@ impl SpecFileGear {
                 bounds: parsed.spec.params.iter().map(|p| p.bound()).collect(),
                 values: parsed.defaults(),
             },
+            derivatives: DerivativeCache::new(reduced.system.n_base),
             reduced: Rc::new(reduced),
             output: output.to_string(),
             output_state,
@@ -185,6 +187,10 @@ impl GearModel for SpecFileGear {
     }
     fn state_matrix_into(&self, a: &mut [f64]) -> Result<(), ModelError> {
         crate::gear::runtime::state_matrix_rows(&self.reduced, &self.params.values, &self.name(), a)
+    }
+    fn state_matrix_derivative_into(&self, name: &str, out: &mut [f64]) -> Result<(), ModelError> {
+        self.derivatives
+            .rows(&self.reduced, &self.params, name, &self.name(), out)
     }
     fn initial_state(&self) -> Vec<f64> {
         self.reduced.initial.clone()
