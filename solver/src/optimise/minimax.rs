@@ -145,6 +145,9 @@ pub enum PieceError {
     /// The problem returned no objective piece.
     #[error("the problem returned no objective piece")]
     NoObjective,
+    /// The model behind the problem rejects the point (its message).
+    #[error("the model cannot be evaluated here: {0}")]
+    Model(String),
 }
 
 /// A minimax problem: pieces with exact gradients at a physical point.
@@ -619,16 +622,25 @@ pub fn minimax_refine<P: MinimaxProblem + ?Sized>(
                     t.v < cur.v
                 }
             });
-            // A step the constraints' curvature made less feasible: one second-order correction,
-            // each linearised constraint tightened by the linearisation error seen at the trial.
+            // A step the constraints' curvature made less feasible: second-order corrections,
+            // each linearised constraint tightened by the linearisation error seen at the latest
+            // trial (a fixed-point iteration on that error; up to SOC_MAX of them). Along a
+            // curved valley of two active constraints one correction leaves a few per cent of
+            // the error, more than the acceptance slack; the next ones remove it.
             let (mut ok, mut trial, mut d, mut sol, mut step) = (ok, trial, d, sol, step);
-            if let Some(t) = trial.as_ref().filter(|t| !ok && t.v > cur.v)
-                && evaluations < settings.max_evaluations
-            {
+            let mut probe = trial.take();
+            let mut probe_d = d.clone();
+            for _ in 0..SOC_MAX {
+                let Some(t) = probe.as_ref().filter(|t| !ok && t.v > cur.v) else {
+                    break;
+                };
+                if evaluations >= settings.max_evaluations {
+                    break;
+                }
                 let mut shift = vec![0.0; cur.pieces.len()];
                 for &i in &step.constraint_rows {
                     if let Some(j) = matching_piece(&cur.pieces[i], &t.pieces) {
-                        shift[i] = (t.vals[j] - cur.vals[i] - cur.grads[i].dot(&d)).max(0.0);
+                        shift[i] = (t.vals[j] - cur.vals[i] - cur.grads[i].dot(&probe_d)).max(0.0);
                     }
                 }
                 let step2 = StepQp::build(
@@ -640,30 +652,43 @@ pub fn minimax_refine<P: MinimaxProblem + ?Sized>(
                     settings.elastic_weight,
                     Some(&shift),
                 );
-                if let Ok(sol2) = solve_qp_limited(&step2.qp, settings.qp_max_iterations)
-                    && sol2.is_solved()
-                {
-                    let d2 = sol2.x.rows(0, n).into_owned();
-                    let mut st: Vec<f64> =
-                        cur.s.iter().zip(d2.iter()).map(|(a, b)| a + b).collect();
-                    space.project(&mut st);
-                    let mut xt = vec![0.0; n];
-                    space.to_physical(&st, &mut xt);
-                    evaluations += 1;
-                    match evaluate(problem, space, st, xt, unit) {
-                        Ok(t2)
-                            if (cur.v <= ctol && t2.v <= cur.v.max(slack) && t2.f < cur.f)
-                                || (cur.v > ctol && t2.v < cur.v) =>
-                        {
-                            (ok, trial, d, sol, step) = (true, Some(t2), d2, sol2, step2);
+                let Some(sol2) = solve_qp_limited(&step2.qp, settings.qp_max_iterations)
+                    .ok()
+                    .filter(|s| s.is_solved())
+                else {
+                    break;
+                };
+                let d2 = sol2.x.rows(0, n).into_owned();
+                let mut st: Vec<f64> = cur.s.iter().zip(d2.iter()).map(|(a, b)| a + b).collect();
+                space.project(&mut st);
+                let mut xt = vec![0.0; n];
+                space.to_physical(&st, &mut xt);
+                evaluations += 1;
+                match evaluate(problem, space, st, xt, unit) {
+                    Ok(t2)
+                        if (cur.v <= ctol && t2.v <= cur.v.max(slack) && t2.f < cur.f)
+                            || (cur.v > ctol && t2.v < cur.v) =>
+                    {
+                        (ok, trial, d, sol, step) = (true, Some(t2), d2, sol2, step2);
+                        probe = None;
+                    }
+                    Ok(t2) => {
+                        // Keep the first trial for the trace; correct from the latest.
+                        if trial.is_none() {
+                            trial = probe.take();
                         }
-                        Ok(_) => {}
-                        Err(e) => {
-                            failed += 1;
-                            failure = Some(e);
-                        }
+                        probe = Some(t2);
+                        probe_d = d2;
+                    }
+                    Err(e) => {
+                        failed += 1;
+                        failure = Some(e);
+                        break;
                     }
                 }
+            }
+            if trial.is_none() {
+                trial = probe;
             }
             trace.push(MinimaxStep {
                 f: cur.f * unit,
@@ -859,6 +884,9 @@ fn matching_piece(p: &Piece, list: &[Piece]) -> Option<usize> {
         })
         .map(|(j, _)| j)
 }
+
+/// Second-order corrections tried on a step that made the point less feasible.
+const SOC_MAX: usize = 3;
 
 /// Distance (scaled units) within which a bound counts as active in the certificate.
 const BOUND_ACTIVE: f64 = 1e-8;

@@ -31,7 +31,9 @@ use crate::modal::{ModalDecomposition, ModalSettings};
 /// The state matrix A(p) and its derivatives ∂A/∂pⱼ, one per parameter.
 pub type MatrixAndDerivatives<const N: usize> = (SMatrix<f64, N, N>, Vec<SMatrix<f64, N, N>>);
 
-/// A response-shaping minimax problem (module docs). `matrices(p)` returns A(p) and ∂A/∂pⱼ.
+/// A response-shaping minimax problem (module docs). `matrices(p)` returns A(p) and ∂A/∂pⱼ,
+/// or an error convertible to [`PieceError`] (a [`SolverError`], or [`PieceError::Model`] from
+/// a model that rejects the point).
 #[derive(Debug, Clone)]
 pub struct ResponseMinimax<const N: usize, F> {
     /// Initial state, output weights, window T and band b.
@@ -46,9 +48,10 @@ pub struct ResponseMinimax<const N: usize, F> {
     pub matrices: F,
 }
 
-impl<const N: usize, F> ResponseMinimax<N, F>
+impl<const N: usize, F, E> ResponseMinimax<N, F>
 where
-    F: FnMut(&[f64]) -> Result<MatrixAndDerivatives<N>, SolverError>,
+    F: FnMut(&[f64]) -> Result<MatrixAndDerivatives<N>, E>,
+    E: Into<PieceError>,
 {
     /// A problem with no settling limit or second-peak bound and default modal settings.
     pub fn new(spec: ResponseSpec<N>, matrices: F) -> Self {
@@ -62,13 +65,14 @@ where
     }
 }
 
-impl<const N: usize, F> MinimaxProblem for ResponseMinimax<N, F>
+impl<const N: usize, F, E> MinimaxProblem for ResponseMinimax<N, F>
 where
-    F: FnMut(&[f64]) -> Result<MatrixAndDerivatives<N>, SolverError>,
+    F: FnMut(&[f64]) -> Result<MatrixAndDerivatives<N>, E>,
+    E: Into<PieceError>,
 {
     fn evaluate(&mut self, x: &[f64], pieces: &mut Vec<Piece>) -> Result<(), PieceError> {
         pieces.clear();
-        let (a, da) = (self.matrices)(x)?;
+        let (a, da) = (self.matrices)(x).map_err(Into::into)?;
         if da.len() != x.len() {
             return Err(SolverError::InvalidSetting {
                 name: "number of state-matrix derivatives",
