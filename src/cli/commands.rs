@@ -149,7 +149,7 @@ pub fn optimise(a: &OptimiseArgs, out: &mut dyn Write) -> Result<(), CliError> {
     report_optimum(
         out,
         a.json,
-        json!({ "layout": layout.name() }),
+        json!({ "layout": layout.name(), "kkt": r.kkt }),
         &OptimumView {
             label: layout.name().to_string(),
             unit: " rad",
@@ -368,7 +368,7 @@ fn optimise_device_expr(a: &OptimiseArgs, expr: &str, out: &mut dyn Write) -> Re
     report_optimum(
         out,
         a.json,
-        json!({ "layout": "device", "expression": expr }),
+        json!({ "layout": "device", "expression": expr, "kkt": r.kkt }),
         &OptimumView {
             label: format!("device '{expr}'"),
             unit: " rad",

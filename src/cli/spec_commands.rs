@@ -72,7 +72,7 @@ pub fn optimise(a: &OptimiseArgs, path: &Path, out: &mut dyn Write) -> Result<()
     report_optimum(
         out,
         a.json,
-        json!({ "layout": "spec", "spec": m.file(), "model": m.name(), "output": m.output_coordinate() }),
+        json!({ "layout": "spec", "spec": m.file(), "model": m.name(), "output": m.output_coordinate(), "kkt": r.kkt }),
         &OptimumView {
             label: m.name(),
             unit: "",

@@ -4,7 +4,11 @@
 //!
 //! over the device values, searched in log coordinates (they span decades). The stages follow
 //! the paper, pattern search then Nelder–Mead (its `patternsearch` then `fminsearch`), and add a
-//! Clarabel trust-region refinement that never returns a worse or less feasible point.
+//! Clarabel trust-region refinement that never returns a worse or less feasible point: the
+//! certified minimax refinement of [`crate::study::certified`] (epigraph form, exact gradients
+//! from the model's ∂A/∂p, one QP per step, a KKT certificate in [`NamedOptimum::kkt`]) when
+//! the model gives exact ∂A/∂p for every varied parameter, else the finite-difference
+//! refinement `solver::optimise::refine`.
 //!
 //! Scaling: the objective is ψ_peak / 0.015 rad and the constraints are relative,
 //! (t_settle − t_max) / t_max and (second peak − bound) / bound, so that the optimisers' unit
@@ -17,11 +21,12 @@
 //! constraints, re-evaluated.
 
 use crate::gear::{GearParams, Layout};
+use crate::study::certified::{self, CertifiedError, KktReport, Limits};
 use crate::study::experiment::{Experiment, ExperimentError, Metrics};
 use crate::study::paper;
 use solver::optimise::{
-    self, NelderMeadSettings, OptimError, PatternSearchSettings, Problem, RefineSettings, Space,
-    Variable,
+    self, MinimaxSettings, NelderMeadSettings, OptimError, PatternSearchSettings, Problem,
+    RefineSettings, Space, Variable,
 };
 
 /// Added to every relative constraint the optimisers see; larger than their default
@@ -79,8 +84,12 @@ pub struct DeviceOptSettings {
     pub pattern: PatternSearchSettings,
     /// Nelder–Mead fine-tuning, `None` to skip; default fminsearch's defaults.
     pub nelder_mead: Option<NelderMeadSettings>,
-    /// Clarabel refinement, `None` to skip; default `RefineSettings::default()`.
+    /// Clarabel refinement, `None` to skip; default `RefineSettings::default()`, the settings of
+    /// the finite-difference refinement used for a model without exact ∂A/∂p.
     pub refine: Option<RefineSettings>,
+    /// The certified (minimax) refinement's settings, used when `refine` is set and the model
+    /// gives exact ∂A/∂p; default `MinimaxSettings::default()` (KKT tolerance 1e-6, ≤ 30 QPs).
+    pub minimax: MinimaxSettings,
 }
 
 impl Default for DeviceOptSettings {
@@ -95,6 +104,7 @@ impl Default for DeviceOptSettings {
             pattern: PatternSearchSettings::default(),
             nelder_mead: Some(NelderMeadSettings::default()),
             refine: Some(RefineSettings::default()),
+            minimax: MinimaxSettings::default(),
         }
     }
 }
@@ -133,6 +143,8 @@ pub struct DeviceOptimum {
     pub stages: Vec<Stage>,
     /// Evaluations over all stages.
     pub evaluations: usize,
+    /// The certified refinement's status and KKT certificate (None if it did not run).
+    pub kkt: Option<KktReport>,
 }
 
 /// Why an optimisation could not run.
@@ -200,7 +212,17 @@ pub fn optimise_device(
             })
             .collect(),
         evaluations: r.evaluations,
+        kkt: r.kkt,
     })
+}
+
+impl From<CertifiedError> for DeviceOptError {
+    fn from(e: CertifiedError) -> Self {
+        match e {
+            CertifiedError::Experiment(e) => DeviceOptError::Experiment(e),
+            CertifiedError::Optimiser(e) => DeviceOptError::Optimiser(e),
+        }
+    }
 }
 
 /// Feasible beats infeasible; among feasible, lower ψ_peak; among infeasible, less violation.
@@ -285,6 +307,9 @@ pub struct NamedOptimum {
     pub stages: Vec<NamedStage>,
     /// Evaluations over all stages.
     pub evaluations: usize,
+    /// The certified refinement's status and KKT certificate (None if it did not run: no
+    /// refinement, or a model without exact ∂A/∂p).
+    pub kkt: Option<KktReport>,
 }
 
 struct ModelProblem<'a> {
@@ -412,20 +437,42 @@ pub fn optimise_model(
         }
         stages.push(s);
     }
+    let mut kkt = None;
     if let Some(rs) = &settings.refine {
-        let r = optimise::refine(&mut problem, &space, &best_x, rs)?;
-        let status = format!(
-            "{:?} (last QP: {:?}; KKT {})",
-            r.status,
-            r.qp_status,
-            r.kkt
-                .map(|k| format!(
-                    "stationarity {:.2e}, feasibility {:.2e}",
-                    k.stationarity, k.feasibility
-                ))
-                .unwrap_or_else(|| "not evaluated".into())
-        );
-        let s = problem.stage("refine", &r.x, r.evaluations, status);
+        let limits = Limits {
+            t_settle_max: settings.t_settle_max,
+            second_peak_max: settings.second_peak_max,
+            margin: FEASIBILITY_MARGIN,
+        };
+        let certified = certified::refine_certified(
+            problem.model.as_ref(),
+            &problem.names,
+            &best_x,
+            &space,
+            experiment,
+            limits,
+            &settings.minimax,
+        )?;
+        let s = if let Some(r) = certified {
+            let report = KktReport::of(&r);
+            let s = problem.stage("refine", &r.x, r.evaluations, report.summary());
+            kkt = Some(report);
+            s
+        } else {
+            let r = optimise::refine(&mut problem, &space, &best_x, rs)?;
+            let status = format!(
+                "{:?} (last QP: {:?}; KKT {})",
+                r.status,
+                r.qp_status,
+                r.kkt
+                    .map(|k| format!(
+                        "stationarity {:.2e}, feasibility {:.2e}",
+                        k.stationarity, k.feasibility
+                    ))
+                    .unwrap_or_else(|| "not evaluated".into())
+            );
+            problem.stage("refine", &r.x, r.evaluations, status)
+        };
         if better(&s, &best) {
             best = s.clone();
         }
@@ -442,5 +489,6 @@ pub fn optimise_model(
         feasible: best.max_violation <= 0.0,
         evaluations: stages.iter().map(|s| s.evaluations).sum(),
         stages,
+        kkt,
     })
 }

@@ -283,7 +283,7 @@ impl Experiment {
 
     /// The paper's initial state: α(0) = `alpha0`, every other state 0; or the model's own,
     /// for a model whose file gives it ([`GearModel::initial_state_is_given`]).
-    fn initial_of(&self, model: &dyn GearModel) -> Result<Vec<f64>, ExperimentError> {
+    pub(crate) fn initial_of(&self, model: &dyn GearModel) -> Result<Vec<f64>, ExperimentError> {
         if model.initial_state_is_given() {
             return Ok(model.initial_state());
         }

@@ -5,6 +5,8 @@
 //!   metrics ψ_peak, t_settle, second peak, Λ_max, v₁;
 //! - [`device_opt`]: minimise ψ_peak over named device parameters subject to
 //!   t_settle ≤ t_max (and the † second-peak bound);
+//! - [`certified`]: that problem in minimax form for the refinement stage, with exact
+//!   gradients and a KKT certificate;
 //! - [`stability`]: eigenvalues, modes, the critical speed and stability maps;
 //! - [`calibration`]: the unknown parameters identified from the paper's reported numbers;
 //! - [`paper`]: those reported numbers;
@@ -14,6 +16,7 @@
 //! the report.
 
 pub mod calibration;
+pub mod certified;
 pub mod device_opt;
 pub mod experiment;
 pub mod explain;
