@@ -47,7 +47,7 @@
 //!
 //! Defaults: Δ₀ = 0.05, `min_radius` 1e-10, `max_radius` 0.5, `kkt_tolerance` 1e-6,
 //! `active_tolerance` 1e-4, `constraint_tolerance` 1e-6, `max_iterations` 30 QPs,
-//! `max_evaluations` 60, `elastic_weight` 100, `qp_max_iterations` 200 (Clarabel's default).
+//! `max_evaluations` 120 (a trial and up to three second-order corrections per QP), `elastic_weight` 100, `qp_max_iterations` 200 (Clarabel's default).
 //!
 //! ## Reference
 //! - J. Nocedal, S. J. Wright, "Numerical Optimization", 2nd ed., Springer (2006), ch. 18.
@@ -175,7 +175,7 @@ pub struct MinimaxSettings {
     pub constraint_tolerance: f64,
     /// QP limit. Default 30.
     pub max_iterations: usize,
-    /// Evaluation limit. Default 60.
+    /// Evaluation limit. Default 120.
     pub max_evaluations: usize,
     /// Relative weight of the elastic slacks. Default 100.
     pub elastic_weight: f64,
@@ -193,7 +193,7 @@ impl Default for MinimaxSettings {
             active_tolerance: 1e-4,
             constraint_tolerance: 1e-6,
             max_iterations: 30,
-            max_evaluations: 60,
+            max_evaluations: 120,
             elastic_weight: 100.0,
             qp_max_iterations: super::qp::QP_MAX_ITERATIONS,
         }
