@@ -13,6 +13,9 @@
 use crate::expr::{Expr, Sym};
 use crate::reduce::{Reduced, solve_dense};
 
+/// A matrix of expressions, row-major.
+pub type ExprMatrix = Vec<Vec<Expr>>;
+
 /// ∂A/∂p for one base parameter p, symbolically: expressions of the parameters (base and
 /// derived; the derived ones' values are those of the model), with `t` taken as 0.
 #[derive(Clone, Debug)]
@@ -20,7 +23,7 @@ pub struct StateMatrixDerivative {
     /// ∂(row i of A)/∂p for the rows given symbolically (`None` for rows of numeric blocks).
     pub rows: Vec<Option<Vec<Expr>>>,
     /// For each numeric block (in [`Reduced::numeric`] order): ∂J/∂p and ∂R/∂p, R = ∂r/∂x.
-    pub blocks: Vec<(Vec<Vec<Expr>>, Vec<Vec<Expr>>)>,
+    pub blocks: Vec<(ExprMatrix, ExprMatrix)>,
 }
 
 impl Reduced {
@@ -50,7 +53,7 @@ impl Reduced {
             Sym::Param(k) => dparam.get(*k as usize).cloned().flatten(),
             _ => None,
         };
-        let diff = |m: &[Vec<Expr>]| -> Vec<Vec<Expr>> {
+        let diff = |m: &[Vec<Expr>]| -> ExprMatrix {
             m.iter()
                 .map(|row| row.iter().map(|e| e.derivative(&dsym)).collect())
                 .collect()
