@@ -12,7 +12,7 @@
 //! those times, t_settle ≤ t_settle,max exactly when |y| ≤ b from t_settle,max on (the last
 //! crossing), and the second peak the largest opposite-sign extremum after the main peak.
 //! The band and bound are tightened, b′ = b (1 − m) and B′ = B (1 − m) with m the study's
-//! [`FEASIBILITY_MARGIN`] (2e-6), so that what the refinement accepts as feasible (violation
+//! [`FEASIBILITY_MARGIN`](crate::study::device_opt::FEASIBILITY_MARGIN) (2e-6), so that what the refinement accepts as feasible (violation
 //! ≤ 1e-6 relative) is strictly feasible for the true constraints.
 //!
 //! ## Gradients
