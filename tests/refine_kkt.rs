@@ -42,8 +42,9 @@ model! {
 ///
 /// Step h = 1e-5 |p|: A is rational in p, so the truncation error is ~h² |∂³A| ≈ 1e-10 of the
 /// scale below; the rounding error of the quotient is ~ε |A_ij| / h ≈ 1e-11 |A_ij| / |p|.
-/// Compared per unit relative change of p (p·∂A/∂p), the bar is 1e-7 (|p·∂A_ij/∂p| + |A_ij|
-/// + 1e-300): four orders above both errors, while a wrong term is wrong at order 1.
+/// Compared per unit relative change of p (p·∂A/∂p), the bar is 1e-7 times
+/// (|p·∂A_ij/∂p| + |A_ij| + 1e-300): four orders above both errors, while a wrong term is
+/// wrong at order 1.
 /// A parameter at 0 is first moved to 0.01 (a central step around 0 may leave its domain).
 fn check_derivatives(label: &str, model: &dyn GearModel) -> usize {
     let n = model.state_count();
