@@ -169,18 +169,22 @@ pub fn optimise(a: &OptimiseArgs, out: &mut dyn Write) -> Result<(), CliError> {
             status: s.status.clone(),
         })
         .collect();
-    OptimiseReport::new(
-        Subject::layout(layout.name()),
-        layout.name().to_string(),
-        Values(values(&r.device)),
-        &r.metrics,
-        r.feasible,
-        r.evaluations,
-        stages,
-        a.t_settle_max,
-        bound,
-        true,
-    )
+    let kkt = r.kkt.clone();
+    OptimiseReport {
+        kkt,
+        ..OptimiseReport::new(
+            Subject::layout(layout.name()),
+            layout.name().to_string(),
+            Values(values(&r.device)),
+            &r.metrics,
+            r.feasible,
+            r.evaluations,
+            stages,
+            a.t_settle_max,
+            bound,
+            true,
+        )
+    }
     .print(out, a.json)
 }
 
@@ -422,21 +426,25 @@ fn optimise_device_expr(a: &OptimiseArgs, expr: &str, out: &mut dyn Write) -> Re
             (n.clone(), v)
         })
         .collect();
-    OptimiseReport::new(
-        Subject {
-            expression: Some(expr.to_string()),
-            ..Subject::layout("device")
-        },
-        format!("device '{expr}'"),
-        Values(values),
-        &r.metrics,
-        r.feasible,
-        r.evaluations,
-        r.stages,
-        a.t_settle_max,
-        bound,
-        true,
-    )
+    let kkt = r.kkt.clone();
+    OptimiseReport {
+        kkt,
+        ..OptimiseReport::new(
+            Subject {
+                expression: Some(expr.to_string()),
+                ..Subject::layout("device")
+            },
+            format!("device '{expr}'"),
+            Values(values),
+            &r.metrics,
+            r.feasible,
+            r.evaluations,
+            r.stages,
+            a.t_settle_max,
+            bound,
+            true,
+        )
+    }
     .print(out, a.json)
 }
 

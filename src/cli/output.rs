@@ -11,6 +11,7 @@
 use super::options::CliError;
 use crate::report;
 use crate::study::StabilityScan;
+use crate::study::certified::KktReport;
 use crate::study::device_opt::NamedStage;
 use crate::study::experiment::{Metrics, TimeHistory};
 use crate::study::stability::{CrossingSummary, ModeSummary};
@@ -471,6 +472,9 @@ pub struct OptimiseReport {
     pub evaluations: usize,
     /// The stages.
     pub stages: Stages,
+    /// The certified refinement's KKT certificate (`null` where the refinement was the
+    /// finite-difference fallback or did not run).
+    pub kkt: Option<KktReport>,
     /// What was optimised, in text: the layout, `device '<expr>'` or the spec's model name.
     #[serde(skip)]
     pub label: String,
@@ -514,6 +518,7 @@ impl OptimiseReport {
                 list: stages,
                 flat_device,
             },
+            kkt: None,
             label,
             unit: " rad",
             constraints: constraints_text(t_settle_max, bound),

@@ -69,6 +69,7 @@ pub fn optimise(a: &OptimiseArgs, path: &Path, out: &mut dyn Write) -> Result<()
     let r = device_opt::optimise_model(&m, &vary, &exp, &settings)?;
     let report = OptimiseReport {
         unit: "",
+        kkt: r.kkt.clone(),
         ..OptimiseReport::new(
             spec_subject(&m, true),
             m.name(),
