@@ -5,7 +5,10 @@
 //! test asks for rounding; where it does not, the test asks for the residual documented for the
 //! set in PARAMETERS.md — never looser than 3 % on ψ_peak and 3 ms on t_settle.
 
-use shimmy::device_opt::{self, Device, DeviceOptSettings};
+#[path = "common/paper_case.rs"]
+mod paper_case;
+use paper_case::optimise;
+use shimmy::device_opt::Device;
 use shimmy::experiment::Experiment;
 use shimmy::gear::{GearParams, Layout};
 use shimmy::paper::{self, Case, REPORTED};
@@ -90,30 +93,6 @@ fn default_lambda_max_is_17_53_percent() {
         "Λ_max = {}",
         m.lambda_max
     );
-}
-
-/// Runs the paper's optimisation of `case` from the default device.
-fn optimise(case: Case) -> (device_opt::DeviceOptimum, Option<f64>) {
-    let exp = Experiment::default();
-    let g = gear();
-    let bound = case.is_dagger().then(|| {
-        exp.psi(&study::paper_device(case).fitted_to(&g), case.layout())
-            .unwrap()
-            .second_peak
-    });
-    let settings = DeviceOptSettings {
-        second_peak_max: bound,
-        ..Default::default()
-    };
-    let r = device_opt::optimise_device(
-        &g,
-        case.layout(),
-        study::paper_device(Case::Default),
-        &exp,
-        &settings,
-    )
-    .unwrap();
-    (r, bound)
 }
 
 #[test]

@@ -11,7 +11,9 @@
 //!   more than 1e-9 relative, each sample evaluated by the study's own exact-propagator path
 //!   (`Experiment::psi_of`, the metrics `shimmy optimise` judges every stage by).
 
-use model_macros::model;
+#[path = "common/paper_case.rs"]
+mod paper_case;
+use paper_case::optimise;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use shimmy::device_opt::{self, DeviceOptSettings};
@@ -24,19 +26,9 @@ use shimmy::paper::{Case, T_SETTLE_MAX};
 use shimmy::study;
 use solver::optimise::MinimaxStatus;
 
-model! {
-    /// Five masses, neighbours joined by springs and inerters, each sprung to ground: a 5 × 5
-    /// mass-matrix block, solved numerically (tests/spec_numeric_blocks.rs).
-    pub struct InerterChain;
-    params { m = 1.2, b = 0.4, k = 30.0, k0 = 5.0 }
-    coordinates { x0, x1, x2, x3, x4 }
-    mass m on x0; mass m on x1; mass m on x2; mass m on x3; mass m on x4;
-    spring k0 on x0; spring k0 on x1; spring k0 on x2; spring k0 on x3; spring k0 on x4;
-    network x0 to x1: spring(k) | inerter(b);
-    network x1 to x2: spring(k) | inerter(b);
-    network x2 to x3: spring(k) | inerter(b);
-    network x3 to x4: spring(k) | inerter(b);
-}
+#[path = "common/inerter_chain.rs"]
+mod inerter_chain;
+use inerter_chain::{InerterChain, InerterChainParams};
 
 /// Checks ∂A/∂p of every parameter of `model` against central differences of A.
 ///
@@ -154,31 +146,6 @@ fn a_name_that_is_not_a_parameter_has_no_derivative() {
     let m = RuntimeGear::new("spring(k) | damper(c)").unwrap();
     let e = m.state_matrix_derivative_into("psi", &mut out).unwrap_err();
     assert!(e.to_string().contains("'psi'"), "{e}");
-}
-
-/// The case's optimisation as `shimmy reproduce` runs it (from the default device; the †
-/// bound is the paper's † device's second peak on this gear).
-fn optimise(case: Case) -> (device_opt::DeviceOptimum, Option<f64>) {
-    let exp = Experiment::default();
-    let g = GearParams::default();
-    let bound = case.is_dagger().then(|| {
-        exp.psi(&study::paper_device(case).fitted_to(&g), case.layout())
-            .unwrap()
-            .second_peak
-    });
-    let settings = DeviceOptSettings {
-        second_peak_max: bound,
-        ..Default::default()
-    };
-    let r = device_opt::optimise_device(
-        &g,
-        case.layout(),
-        study::paper_device(Case::Default),
-        &exp,
-        &settings,
-    )
-    .unwrap();
-    (r, bound)
 }
 
 /// ψ_peak and true feasibility (t_settle ≤ 0.110 s, second peak ≤ bound) of the layout's
