@@ -20,6 +20,7 @@ use gear::{ALPHA, Gear, PSI};
 use nalgebra::SMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use solver::metrics::PAPER_WINDOW;
 use solver::{
     ExactSettings, ResponseMetrics, ResponseSpec, Settling, SolverError, evaluate_response_exact,
     max_real_part,
@@ -206,6 +207,7 @@ fn exact_metrics_equal_the_frozen_evaluation_on_1000_random_devices() {
     let (mut settled, mut not_settled, mut within, mut overshoot) = (0, 0, 0, 0);
     let mut both_err = Vec::new();
     let mut failures = Vec::new();
+    let mut steps = Vec::new();
     for i in 0..1000 {
         let g = Gear {
             k: log_uniform(&mut rng, K_BOUNDS),
@@ -214,21 +216,29 @@ fn exact_metrics_equal_the_frozen_evaluation_on_1000_random_devices() {
         };
         // b is drawn for every case so that the stream does not depend on the parity.
         let b = log_uniform(&mut rng, B_BOUNDS);
-        let (outcome, growth) = if i % 2 == 0 {
+        let settings = ExactSettings::default();
+        let (outcome, growth, n) = if i % 2 == 0 {
             let a = g.state_matrix();
             let case = format!("#{i} S1 k={:.4e} c={:.4e}", g.k, g.c);
+            let n = frozen_exact::grid_steps(&a, PAPER_WINDOW, &settings);
             (
                 run_case(&a, &paper_s1(), &case, &mut dev),
                 max_real_part(&a),
+                n,
             )
         } else {
             let a = g.state_matrix_s2(b);
             let case = format!("#{i} S2 k={:.4e} c={:.4e} b={b:.4e}", g.k, g.c);
+            let n = frozen_exact::grid_steps(&a, PAPER_WINDOW, &settings);
             (
                 run_case(&a, &paper_s2(), &case, &mut dev),
                 max_real_part(&a),
+                n,
             )
         };
+        if let Ok(n) = n {
+            steps.push(n);
+        }
         match outcome {
             Outcome::Compared(bad, same_bits, f) => {
                 match f.settling {
@@ -257,6 +267,13 @@ fn exact_metrics_equal_the_frozen_evaluation_on_1000_random_devices() {
         "  frozen responses: {settled} settled, {not_settled} not settled, {within} always \
          within the band, {overshoot} with a second peak"
     );
+    steps.sort_unstable();
+    if let (Some(lo), Some(hi)) = (steps.first(), steps.last()) {
+        println!(
+            "  grid steps n: {lo} to {hi}, median {}",
+            steps[steps.len() / 2]
+        );
+    }
     for e in &both_err {
         println!("  rejected by both: {e}");
     }

@@ -790,3 +790,13 @@ pub fn evaluate_response_exact<const N: usize>(
     })?;
     Ok(acc.finish())
 }
+
+/// The number of grid steps n the frozen propagator takes for A over `window` (for reporting
+/// how long the grids of a test's cases are).
+pub fn grid_steps<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    window: f64,
+    settings: &ExactSettings,
+) -> Result<usize, SolverError> {
+    Ok(ExactPropagator::new(a, window, settings)?.n_steps)
+}
