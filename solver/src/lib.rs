@@ -45,6 +45,7 @@
 
 mod eigen;
 pub mod error;
+mod expm;
 pub mod guard;
 pub mod integrate;
 pub mod linear;

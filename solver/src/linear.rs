@@ -14,7 +14,8 @@
 //! the metrics module for why that matters). A `max_step` setting caps h further.
 //!
 //! ## Between grid points
-//! Φ = e^{Bh} is computed once by scaling-and-squaring Padé (nalgebra's `exp`), and the grid
+//! Φ = e^{Bh} is computed once by a Paterson–Stockmeyer Taylor polynomial on the stack
+//! ([`crate::expm`]; ‖Bh‖₁ ≤ θ_max needs no scaling at the default θ_max = 1), and the grid
 //! states are z_{k+1} = Φ z_k. Inside a step, z(t_k + τ) = e^{Bτ} z_k = Σ_{j≤m} (Bτ)ʲ/j! z_k,
 //! a Taylor series truncated at the smallest m with θ^{m+1}/(m+1)! · e^θ ≤ ε/4 (ε the machine
 //! epsilon): the neglected tail is below round-off, so the in-step solution is exact to
@@ -26,7 +27,7 @@
 //!
 //! Eigenvalues, natural frequencies and damping ratios of A are in [`crate::stability`].
 
-use nalgebra::{DMatrix, SMatrix, SVector};
+use nalgebra::{SMatrix, SVector};
 
 use crate::error::{SolverError, check_finite, check_initial_state, check_matrix_finite};
 use crate::integrate::{DenseOutput, check_time};
@@ -170,13 +171,20 @@ impl<const N: usize> ExactPropagator<N> {
                 hi: window,
             });
         }
-        crate::guard::check_exact_steps(a, window, settings.max_step_norm)?;
+        // The guard's checks (crate::guard::check_exact_steps) on the one balanced B that is
+        // then propagated: the scale check first, so that balancing terminates.
+        crate::guard::check_matrix_scale(a)?;
         let mut b = *a;
         let d = nalgebra::linalg::balancing::balance_parlett_reinsch(&mut b);
-        let norm = (0..N)
-            .map(|j| b.column(j).iter().map(|v| v.abs()).sum::<f64>())
-            .fold(0.0, f64::max);
+        let norm = crate::guard::norm_1(&b);
         let by_norm = (window * norm / settings.max_step_norm).ceil();
+        if by_norm > crate::guard::MAX_EXACT_STEPS {
+            return Err(SolverError::DynamicsTooFast {
+                norm,
+                window,
+                steps: by_norm,
+            });
+        }
         let by_step = (window / settings.max_step).ceil();
         let n = by_norm.max(by_step).max(1.0);
         if n > 1e8 {
@@ -188,9 +196,7 @@ impl<const N: usize> ExactPropagator<N> {
         }
         let n_steps = n as usize;
         let h = window / n;
-        let bh = b * h;
-        let phi_dyn = DMatrix::from_column_slice(N, N, bh.as_slice()).exp();
-        let phi = SMatrix::<f64, N, N>::from_column_slice(phi_dyn.as_slice());
+        let phi = crate::expm::expm(&(b * h));
         if let Some(i) = phi.iter().position(|v| !v.is_finite()) {
             return Err(SolverError::NonFiniteState {
                 t: h,
@@ -248,7 +254,7 @@ impl<const N: usize> ExactPropagator<N> {
         let mut w = SVector::<f64, N>::zeros();
         let mut rows = OutputRows {
             w: [[0.0; N]; MAX_COEFFS],
-            w3: SMatrix::zeros(),
+            w3: [[0.0; N]; 3],
             len: self.degree + 1,
         };
         let bt = self.b.transpose() * self.h;
@@ -260,7 +266,7 @@ impl<const N: usize> ExactPropagator<N> {
             };
             rows.w[j].copy_from_slice(w.as_slice());
             if j < 3 {
-                rows.w3.set_row(j, &w.transpose());
+                rows.w3[j].copy_from_slice(w.as_slice());
             }
         }
         rows
@@ -309,15 +315,17 @@ impl<const N: usize> ExactPropagator<N> {
 
     /// The metrics' fast path: per step, y, dy/dθ, d²y/dθ² at both ends from three dot products
     /// at each grid point, and a builder of the step's full polynomial that the metrics call
-    /// only where an event may lie. Allocates nothing.
+    /// only where an event must be located. `on_step` returns true to have the step kept: the
+    /// polynomial of the last kept step is returned (the metrics' pending band exit).
+    /// Allocates nothing.
     pub(crate) fn run_output_lazy<F>(
         &self,
         x0: &SVector<f64, N>,
         weights: &SVector<f64, N>,
         mut on_step: F,
-    ) -> Result<(), SolverError>
+    ) -> Result<Option<OutputSegment>, SolverError>
     where
-        F: FnMut(f64, f64, StepEnd, StepEnd, &dyn Fn() -> OutputSegment),
+        F: FnMut(f64, f64, StepEnd, StepEnd, &dyn Fn() -> OutputSegment) -> bool,
     {
         if let Some(index) = crate::error::first_non_finite(weights) {
             return Err(SolverError::NonFiniteParameter {
@@ -325,34 +333,44 @@ impl<const N: usize> ExactPropagator<N> {
                 value: weights[index],
             });
         }
-        let mut z = self.balanced_initial(x0)?;
+        let z0 = self.balanced_initial(x0)?;
         let w = self.output_rows(weights);
         let len = self.degree + 1;
-        let ends = |z: &SVector<f64, N>| {
-            let [y, dy, half_ddy] = w.first3(z);
-            StepEnd {
-                y,
-                dy,
-                ddy: 2.0 * half_ddy,
-            }
-        };
-        let mut start = ends(&z);
+        // Φ's columns and the state as plain arrays: the product below is N axpys of constant
+        // length, which the compiler unrolls and vectorises.
+        let cols: &[[f64; N]; N] = &self.phi.data.0;
+        let mut z: [f64; N] = z0.data.0[0];
+        let mut start = w.ends(&z);
+        let mut kept: Option<(usize, [f64; N])> = None;
         for k in 0..self.n_steps {
-            let z_next = self.phi * z;
-            if let Some(index) = crate::error::first_non_finite(&z_next) {
-                return Err(SolverError::NonFiniteState {
-                    t: (k + 1) as f64 * self.h,
-                    index,
-                });
+            let mut next = [0.0; N];
+            for (col, &zj) in cols.iter().zip(&z) {
+                for (ni, &ci) in next.iter_mut().zip(col) {
+                    *ni += ci * zj;
+                }
             }
-            let end = ends(&z_next);
+            let end = w.ends(&next);
+            // A non-finite state makes every end value NaN (0 · ∞ is NaN too), so one test
+            // per step suffices; the entry is then found for the message.
+            if !(end.y + end.dy + end.ddy).is_finite() {
+                if let Some(index) = next.iter().position(|v| !v.is_finite()) {
+                    return Err(SolverError::NonFiniteState {
+                        t: (k + 1) as f64 * self.h,
+                        index,
+                    });
+                }
+            }
             let t0 = k as f64 * self.h;
-            let poly = || OutputSegment::from_array(t0, self.h, w.coeffs(&z), len);
-            on_step(t0, self.h, start, end, &poly);
+            let poly = || OutputSegment::from_array(t0, self.h, w.coeffs_of(&z), len);
+            if on_step(t0, self.h, start, end, &poly) {
+                kept = Some((k, z));
+            }
             start = end;
-            z = z_next;
+            z = next;
         }
-        Ok(())
+        Ok(kept.map(|(k, z)| {
+            OutputSegment::from_array(k as f64 * self.h, self.h, w.coeffs_of(&z), len)
+        }))
     }
 
     /// Propagates x₀ over the window and keeps the grid states, for evaluation at any time.
@@ -391,8 +409,8 @@ impl<const N: usize> ExactPropagator<N> {
 #[derive(Debug, Clone)]
 pub(crate) struct OutputRows<const N: usize> {
     w: [[f64; N]; MAX_COEFFS],
-    /// w₀, w₁, w₂ as the rows of a 3 × N matrix, for the per-step end values.
-    w3: SMatrix<f64, 3, N>,
+    /// w₀, w₁, w₂, for the per-step end values.
+    w3: [[f64; N]; 3],
     len: usize,
 }
 
@@ -400,8 +418,13 @@ impl<const N: usize> OutputRows<N> {
     /// The polynomial coefficients (wⱼ·z) for j < len; zero beyond.
     #[inline]
     pub(crate) fn coeffs(&self, z: &SVector<f64, N>) -> [f64; MAX_COEFFS] {
+        self.coeffs_of(&z.data.0[0])
+    }
+
+    /// [`Self::coeffs`] of a plain array.
+    #[inline]
+    pub(crate) fn coeffs_of(&self, z: &[f64; N]) -> [f64; MAX_COEFFS] {
         let mut c = [0.0; MAX_COEFFS];
-        let z: &[f64; N] = &z.data.0[0];
         for (cj, row) in c[..self.len].iter_mut().zip(&self.w[..self.len]) {
             // Two partial sums halve the dependency chain of the N products.
             let (mut even, mut odd) = (0.0, 0.0);
@@ -419,11 +442,21 @@ impl<const N: usize> OutputRows<N> {
         c
     }
 
-    /// (w₀·z, w₁·z, w₂·z): y, dy/dθ and ½ d²y/dθ² at the step start.
+    /// y, dy/dθ and d²y/dθ² = (w₀·z, w₁·z, 2 w₂·z) at a grid point.
     #[inline]
-    pub(crate) fn first3(&self, z: &SVector<f64, N>) -> [f64; 3] {
-        let c = self.w3 * z;
-        [c[0], c[1], c[2]]
+    pub(crate) fn ends(&self, z: &[f64; N]) -> StepEnd {
+        let [r0, r1, r2] = &self.w3;
+        let (mut y, mut dy, mut half_ddy) = (0.0, 0.0, 0.0);
+        for i in 0..N {
+            y += r0[i] * z[i];
+            dy += r1[i] * z[i];
+            half_ddy += r2[i] * z[i];
+        }
+        StepEnd {
+            y,
+            dy,
+            ddy: 2.0 * half_ddy,
+        }
     }
 }
 

@@ -242,6 +242,45 @@ pub(crate) struct MetricsAccumulator {
     extremum_count: usize,
     record: bool,
     extrema: Vec<Extremum>,
+    /// A step whose band crossing is certain but not yet located: the last crossing so far.
+    /// Its time is found only if no later step decides `last_outside` (see [`Self::push_lazy`]).
+    pending: Option<PendingBand>,
+    /// The polynomial of the pending step, when [`Self::push`] had it at hand.
+    kept: Option<OutputSegment>,
+}
+
+/// A step that crosses out of the band ±b for certain (|y| > b at its start, ≤ b at its end),
+/// whose crossing time is located only if it turns out to be the last one.
+#[derive(Debug, Clone, Copy)]
+struct PendingBand {
+    t0: f64,
+    h: f64,
+    start: StepEnd,
+    end: StepEnd,
+    /// Whether the step holds one (counted, unlocated) extremum between its ends.
+    extremum: bool,
+}
+
+/// Relative margin by which an extremum's bound must clear the peak (or second peak) so far
+/// for the extremum to be left unlocated: far above the round-off of the bound (~10⁻¹⁶).
+const BOUND_MARGIN: f64 = 1e-9;
+
+/// Bounds [lo, hi] of y at the one extremum of a step with y′ monotone (y″ of one sign), from
+/// the values and slopes (d/dθ) at its ends: y lies below both end tangents if concave (a
+/// maximum, `sa` > 0 > `sb`) and above them if convex, so the extremum lies between the larger
+/// end value and the tangents' intersection.
+fn extremum_bounds(start: StepEnd, end: StepEnd, maximum: bool) -> (f64, f64) {
+    let flip = if maximum { 1.0 } else { -1.0 };
+    let (ya, yb, sa, sb) = (flip * start.y, flip * end.y, flip * start.dy, flip * end.dy);
+    let lower = ya.max(yb);
+    // Tangents ya + sa θ and yb + sb (θ − 1) meet at θc (clamped: round-off only).
+    let theta = ((yb - ya - sb) / (sa - sb)).clamp(0.0, 1.0);
+    let upper = (ya + sa * theta).max(lower);
+    if maximum {
+        (lower, upper)
+    } else {
+        (-upper, -lower)
+    }
 }
 
 impl MetricsAccumulator {
@@ -262,7 +301,28 @@ impl MetricsAccumulator {
             extremum_count: 0,
             record,
             extrema: Vec::new(),
+            pending: None,
+            kept: None,
         }
+    }
+
+    /// The last band exit so far is at `t`, located: it supersedes any pending one.
+    fn set_outside(&mut self, t: f64) {
+        self.last_outside = Some(t);
+        self.pending = None;
+    }
+
+    /// Whether an extremum with y in [lo, hi] could change the peak or the second peak (or
+    /// must be recorded): if not, it is counted without being located.
+    fn extremum_matters(&self, lo: f64, hi: f64) -> bool {
+        let most = lo.abs().max(hi.abs()) * (1.0 + BOUND_MARGIN);
+        let main_sign = sign(self.peak_value);
+        let may_oppose = match main_sign {
+            1 => lo < 0.0,
+            -1 => hi > 0.0,
+            _ => false,
+        };
+        self.record || most >= self.peak || (may_oppose && most >= self.second_peak)
     }
 
     /// A candidate for the main peak (an extremum or a window end).
@@ -307,12 +367,12 @@ impl MetricsAccumulator {
         poly: &F,
     ) {
         if yb.abs() > self.band {
-            self.last_outside = Some(t0 + b * h);
+            self.set_outside(t0 + b * h);
         } else if ya.abs() > self.band {
             let level = self.band.copysign(ya);
             let theta =
                 monotone_root_hermite(&poly(), level, (a, ya - level, sa), (b, yb - level, sb));
-            self.last_outside = Some(t0 + theta * h);
+            self.set_outside(t0 + theta * h);
         }
     }
 
@@ -332,16 +392,28 @@ impl MetricsAccumulator {
             end.dy += jf * cj;
             end.ddy += jf * (jf - 1.0) * cj;
         }
-        self.push_lazy(p.t0(), p.h(), start, end, || *p);
+        if self.push_lazy(p.t0(), p.h(), start, end, || *p) {
+            self.kept = Some(*p);
+        }
     }
 
     /// Processes the next step from y, dy/dθ and d²y/dθ² at its two ends; `poly` builds the
-    /// step's polynomial and is called only on the few steps where y′ or y″ changes sign (an
-    /// extremum may be inside) or the band is crossed.
+    /// step's polynomial and is called only on the few steps where something must be located.
     ///
-    /// If neither y′ nor y″ changes sign between the ends, y′ is monotone and keeps its sign
-    /// (given at most one root of y″ per step, see the module docs), so y is monotone on the
-    /// step and there is nothing to solve.
+    /// Returns true if the step's band exit is left pending: the caller must then keep what
+    /// `poly` needs and hand the polynomial of the last such step to [`Self::finish_kept`]
+    /// (an exit is located only if no later step decides the settling time).
+    ///
+    /// - If neither y′ nor y″ changes sign between the ends, y′ is monotone and keeps its sign
+    ///   (given at most one root of y″ per step, see the module docs), so y is monotone on the
+    ///   step and there is nothing to solve.
+    /// - If y′ changes sign once and y″ does not (one extremum, y concave or convex), the
+    ///   extremum lies between the larger end value and the end tangents' intersection; it is
+    ///   located only if those bounds allow it to change the peak or the second peak (or
+    ///   extrema are recorded), and otherwise just counted.
+    /// - A band exit (|y| > b at the start, ≤ b at the end, on a step with no located
+    ///   extremum) is certain from the end values; it is left pending.
+    #[must_use]
     pub(crate) fn push_lazy<F: Fn() -> OutputSegment>(
         &mut self,
         t0: f64,
@@ -349,16 +421,35 @@ impl MetricsAccumulator {
         start: StepEnd,
         end: StepEnd,
         poly: F,
-    ) {
+    ) -> bool {
         if !self.started {
             self.started = true;
             self.peak_candidate(t0, start.y);
             if start.y.abs() > self.band {
-                self.last_outside = Some(t0);
+                self.set_outside(t0);
             }
         }
         let flips = |slope: i8, v: f64| slope != 0 && sign(v) == -slope;
         let inflects = start.ddy * end.ddy < 0.0;
+        let one_flip = !inflects
+            && self.slope_sign != 0
+            && sign(start.dy) == self.slope_sign
+            && sign(end.dy) == -self.slope_sign;
+        if one_flip {
+            let (lo, hi) = extremum_bounds(start, end, self.slope_sign > 0);
+            let within = lo.abs().max(hi.abs()) <= self.band && start.y.abs() <= self.band;
+            let exits = end.y.abs() <= self.band && start.y.abs() > self.band;
+            // Left unlocated when it cannot change the peaks and the band bookkeeping needs
+            // no position either: |y| stays above the band at the end, never leaves it, or
+            // leaves it for certain (pending).
+            if !self.extremum_matters(lo, hi) && (end.y.abs() > self.band || within || exits) {
+                self.extremum_count += 1;
+                self.slope_sign = -self.slope_sign;
+                let keep = self.band_lazy(t0, h, start, end, true);
+                self.finish_step(t0, h, end);
+                return keep;
+            }
+        }
         let needs_roots = inflects
             || self.slope_sign == 0
             || flips(self.slope_sign, start.dy)
@@ -384,10 +475,62 @@ impl MetricsAccumulator {
                 self.locate_extrema(&p, t0, h, start, end, inflects, &mut ext, &mut n_ext);
             }
             self.band_pieces(t0, h, start, end, &ext[..n_ext], || p);
-            return self.finish_step(t0, h, end);
+            self.finish_step(t0, h, end);
+            return false;
         }
-        self.band_pieces(t0, h, start, end, &[], poly);
+        let keep = self.band_lazy(t0, h, start, end, false);
         self.finish_step(t0, h, end);
+        keep
+    }
+
+    /// Band bookkeeping of a step whose positions inside are not needed: |y| > b at the end
+    /// decides the last exit (the step's end); an exit (|y| > b at the start only) becomes the
+    /// pending one (returns true); a step within the band changes nothing. `extremum` says
+    /// whether the step holds one unlocated extremum, for [`Self::resolve_pending`]; such a
+    /// step may only come here if its extremum is known to stay within the band when both
+    /// ends do.
+    fn band_lazy(&mut self, t0: f64, h: f64, start: StepEnd, end: StepEnd, extremum: bool) -> bool {
+        if end.y.abs() > self.band {
+            self.set_outside(t0 + h);
+            false
+        } else if start.y.abs() > self.band {
+            self.pending = Some(PendingBand {
+                t0,
+                h,
+                start,
+                end,
+                extremum,
+            });
+            true
+        } else {
+            false
+        }
+    }
+
+    /// Locates the pending band exit on its step's polynomial `p`, exactly as an eagerly
+    /// processed step would have (the same extremum root, the same crossing root).
+    fn resolve_pending(&mut self, p: &OutputSegment) {
+        let Some(PendingBand {
+            t0,
+            h,
+            start,
+            end,
+            extremum,
+        }) = self.pending.take()
+        else {
+            return;
+        };
+        let mut ext = [(0.0, 0.0); 1];
+        let n_ext = if extremum {
+            let d1 = p.derivative();
+            let theta =
+                monotone_root_hermite(&d1, 0.0, (0.0, start.dy, start.ddy), (1.0, end.dy, end.ddy));
+            ext[0] = (theta, p.value(theta));
+            1
+        } else {
+            0
+        };
+        self.band_pieces(t0, h, start, end, &ext[..n_ext], || *p);
     }
 
     /// Band bookkeeping on the pieces between consecutive extrema (θ, y) of the step.
@@ -490,7 +633,30 @@ impl MetricsAccumulator {
         }
     }
 
-    pub(crate) fn finish(mut self, status: IntegrationStatus) -> ResponseAnalysis {
+    /// The metrics, after the steps pushed by [`Self::push`] (which keeps what it needs).
+    pub(crate) fn finish(self, status: IntegrationStatus) -> ResponseAnalysis {
+        self.finish_kept(status, None)
+    }
+
+    /// The metrics, with `kept` the polynomial of the last step for which
+    /// [`Self::push_lazy`] returned true (None if it never did).
+    pub(crate) fn finish_kept(
+        mut self,
+        status: IntegrationStatus,
+        kept: Option<OutputSegment>,
+    ) -> ResponseAnalysis {
+        if let Some(p) = kept.or(self.kept.take()) {
+            self.resolve_pending(&p);
+        }
+        // Every caller hands the kept step back; should one not, the pending step's end
+        // bounds its exit from above (a later, never an earlier, settling time).
+        debug_assert!(
+            self.pending.is_none(),
+            "a pending band exit was not resolved"
+        );
+        if let Some(pb) = self.pending.take() {
+            self.last_outside = Some(pb.t0 + pb.h);
+        }
         let (t_end, y_end) = (self.t_end, self.final_value);
         if self.started {
             self.peak_candidate(t_end, y_end);
@@ -615,10 +781,10 @@ pub fn evaluate_output_exact<const N: usize>(
 ) -> Result<ResponseMetrics, SolverError> {
     check_band(band)?;
     let mut acc = MetricsAccumulator::new(band, false);
-    prop.run_output_lazy(x0, output, |t0, h, start, end, poly| {
+    let kept = prop.run_output_lazy(x0, output, |t0, h, start, end, poly| {
         acc.push_lazy(t0, h, start, end, poly)
     })?;
-    Ok(acc.finish(IntegrationStatus::Completed).metrics)
+    Ok(acc.finish_kept(IntegrationStatus::Completed, kept).metrics)
 }
 
 /// The metrics of the response of any ODE model by DP5 or RK4 (streamed, nothing stored).

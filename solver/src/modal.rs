@@ -627,6 +627,9 @@ fn modal_metrics<const N: usize>(
         dy: dy0 * h,
         ddy: ddy0 * h * h,
     };
+    // The polynomial of the step whose band exit is pending (built at once: the modal weights
+    // of that step are not kept).
+    let mut kept = None;
     for k in 0..n_steps {
         let (mut nre, mut nim) = ([0.0; N], [0.0; N]);
         for j in 0..N {
@@ -649,11 +652,13 @@ fn modal_metrics<const N: usize>(
             }
             OutputSegment::from_array(t0, h, c, len)
         };
-        acc.push_lazy(t0, h, start, end, poly);
+        if acc.push_lazy(t0, h, start, end, poly) {
+            kept = Some(poly());
+        }
         start = end;
         (wre, wim) = (nre, nim);
     }
-    Ok(acc.finish(IntegrationStatus::Completed))
+    Ok(acc.finish_kept(IntegrationStatus::Completed, kept))
 }
 
 /// y, y′, y″ at t = 0: c·x₀, c·Ax₀, c·A²x₀.
