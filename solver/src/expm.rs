@@ -18,10 +18,46 @@
 
 use nalgebra::SMatrix;
 
-use crate::linear::taylor_degree;
+use crate::poly::MAX_COEFFS;
 
 /// Block size q of the Paterson–Stockmeyer scheme: powers Y … Y^q are formed once.
 const BLOCK: usize = 4;
+
+/// The smallest Taylor degree m whose tail bound θ^{m+1}/(m+1)! · e^θ is below ε/4.
+pub(crate) fn taylor_degree(theta: f64) -> usize {
+    let target = 0.25 * f64::EPSILON * (-theta).exp();
+    let mut term = 1.0; // θ^j / j!
+    for j in 1..MAX_COEFFS {
+        term *= theta / j as f64;
+        if term <= target {
+            return j - 1;
+        }
+    }
+    MAX_COEFFS - 1
+}
+
+/// M z for a column-major N × N array: N axpys of constant length, which the compiler
+/// unrolls and vectorises.
+#[inline]
+pub(crate) fn mat_vec<const N: usize>(cols: &[[f64; N]; N], z: &[f64; N]) -> [f64; N] {
+    let mut next = [0.0; N];
+    for (col, &zj) in cols.iter().zip(z) {
+        for (ni, &ci) in next.iter_mut().zip(col) {
+            *ni += ci * zj;
+        }
+    }
+    next
+}
+
+/// A B for column-major N × N arrays: column j of the product is A times column j of B.
+#[inline]
+pub(crate) fn mat_mul<const N: usize>(a: &[[f64; N]; N], b: &[[f64; N]; N]) -> [[f64; N]; N] {
+    let mut c = [[0.0; N]; N];
+    for (cj, bj) in c.iter_mut().zip(b) {
+        *cj = mat_vec(a, bj);
+    }
+    c
+}
 
 /// The 1-norm ‖X‖₁ (largest column sum of |xᵢⱼ|).
 fn norm_1<const N: usize>(x: &SMatrix<f64, N, N>) -> f64 {
@@ -40,54 +76,93 @@ pub(crate) fn expm<const N: usize>(x: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N>
     } else {
         0
     };
-    let y = x * 2f64.powi(-s);
-    let m = taylor_degree(norm_1(&y)).max(1);
+    let y = (x * 2f64.powi(-s)).data.0;
+    let m = taylor_degree(norm_1(&SMatrix::from_data(nalgebra::ArrayStorage(y)))).max(1);
     // Taylor coefficients 1/j!.
-    let mut coeff = [0.0; crate::poly::MAX_COEFFS];
+    let mut coeff = [0.0; MAX_COEFFS];
     coeff[0] = 1.0;
     for j in 1..=m {
         coeff[j] = coeff[j - 1] / j as f64;
     }
-    let eye = SMatrix::<f64, N, N>::identity();
+    let mut eye = [[0.0; N]; N];
+    for (i, col) in eye.iter_mut().enumerate() {
+        col[i] = 1.0;
+    }
     // powers[l] = Yˡ for l ≤ BLOCK.
     let mut powers = [eye; BLOCK + 1];
     for l in 1..=BLOCK.min(m) {
-        powers[l] = if l == 1 { y } else { powers[l - 1] * y };
+        powers[l] = if l == 1 {
+            y
+        } else {
+            mat_mul(&powers[l - 1], &y)
+        };
     }
     // Bₖ(Y) = Σ_{l<q} a_{kq+l} Yˡ (the last block takes the remaining coefficients).
     let block = |k: usize| {
-        let mut b = SMatrix::<f64, N, N>::zeros();
-        for l in 0..BLOCK {
+        let mut b = [[0.0; N]; N];
+        for (l, power) in powers[..BLOCK].iter().enumerate() {
             let j = k * BLOCK + l;
             if j <= m {
-                b += powers[l] * coeff[j];
+                add_scaled(&mut b, power, coeff[j]);
             }
         }
         b
     };
     let r = m / BLOCK;
-    let mut p = block(r);
+    let mut p;
     if m.is_multiple_of(BLOCK) && r > 0 {
         // Degree m = rq: the last block is a_m I alone, so start one level down with a_m Y^q.
-        p = powers[BLOCK] * coeff[m] + block(r - 1);
+        p = block(r - 1);
+        add_scaled(&mut p, &powers[BLOCK], coeff[m]);
         for k in (0..r - 1).rev() {
-            p = p * powers[BLOCK] + block(k);
+            p = mat_mul(&p, &powers[BLOCK]);
+            add_scaled(&mut p, &block(k), 1.0);
         }
     } else {
+        p = block(r);
         for k in (0..r).rev() {
-            p = p * powers[BLOCK] + block(k);
+            p = mat_mul(&p, &powers[BLOCK]);
+            add_scaled(&mut p, &block(k), 1.0);
         }
     }
     for _ in 0..s {
-        p = p * p;
+        p = mat_mul(&p, &p);
     }
-    p
+    SMatrix::from_data(nalgebra::ArrayStorage(p))
+}
+
+/// acc += f · m, entrywise.
+fn add_scaled<const N: usize>(acc: &mut [[f64; N]; N], m: &[[f64; N]; N], f: f64) {
+    for (ac, mc) in acc.iter_mut().zip(m) {
+        for (a, &v) in ac.iter_mut().zip(mc) {
+            *a += f * v;
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use nalgebra::{DMatrix, Matrix2, Matrix3};
+
+    #[test]
+    fn taylor_degree_is_the_smallest_below_round_off() {
+        // Independent check of the stopping rule θ^{m+1}/(m+1)! · e^θ ≤ ε/4 at θ = 1:
+        // 1/19! · e = 2.2e-17 ≤ 5.6e-17 but 1/18! · e = 4.2e-16 > 5.6e-17, so m = 18.
+        assert_eq!(taylor_degree(1.0), 18);
+        assert_eq!(taylor_degree(0.0), 0);
+        for theta in [0.1, 0.5, 1.0, 2.0, 4.0] {
+            let m = taylor_degree(theta);
+            let tail =
+                |m: usize| (1..=m + 1).fold(1.0, |acc, j| acc * theta / j as f64) * theta.exp();
+            assert!(tail(m) <= 0.25 * f64::EPSILON, "θ = {theta}, m = {m}");
+            assert!(
+                m == 0 || tail(m - 1) > 0.25 * f64::EPSILON,
+                "θ = {theta}, m = {m}"
+            );
+            assert!(m < MAX_COEFFS);
+        }
+    }
 
     #[test]
     fn rotation_generator_gives_cos_and_sin() {

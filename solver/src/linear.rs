@@ -15,7 +15,7 @@
 //!
 //! ## Between grid points
 //! Φ = e^{Bh} is computed once by a Paterson–Stockmeyer Taylor polynomial on the stack
-//! ([`crate::expm`]; ‖Bh‖₁ ≤ θ_max needs no scaling at the default θ_max = 1), and the grid
+//! (the private `expm` module; ‖Bh‖₁ ≤ θ_max needs no scaling at the default θ_max = 1), and the grid
 //! states are z_{k+1} = Φ z_k. Inside a step, z(t_k + τ) = e^{Bτ} z_k = Σ_{j≤m} (Bτ)ʲ/j! z_k,
 //! a Taylor series truncated at the smallest m with θ^{m+1}/(m+1)! · e^θ ≤ ε/4 (ε the machine
 //! epsilon): the neglected tail is below round-off, so the in-step solution is exact to
@@ -25,11 +25,18 @@
 //! y(t_k + θh) = Σⱼ (wⱼ·z_k) θʲ with wⱼ = (Bh)ᵀ wⱼ₋₁ / j, w₀ = Dc: m + 1 dot products per step.
 //! The derivative y′ = c·A x is exact as well.
 //!
+//! The metrics' step loop needs only y, dy/dθ and d²y/dθ² at the grid points; it takes them in
+//! blocks of 8 steps from the block's start state, (wⱼ Φⁱ)·z_K for i = 1 … 8, and steps
+//! z_{K+1} = Φ⁸ z_K (3N + N²/8 products per step instead of N² + 3N); a step's state, when its
+//! polynomial is needed, is Φⁱ z_K.
+//!
 //! Eigenvalues, natural frequencies and damping ratios of A are in [`crate::stability`].
 
 use nalgebra::{SMatrix, SVector};
 
 use crate::error::{SolverError, check_finite, check_initial_state, check_matrix_finite};
+pub(crate) use crate::expm::taylor_degree;
+use crate::expm::{mat_mul, mat_vec};
 use crate::integrate::{DenseOutput, check_time};
 use crate::poly::{MAX_COEFFS, OutputSegment, StepEnd};
 
@@ -129,19 +136,6 @@ pub struct ExactPropagator<const N: usize> {
     h: f64,
     n_steps: usize,
     degree: usize,
-}
-
-/// The smallest Taylor degree m whose tail bound θ^{m+1}/(m+1)! · e^θ is below ε/4.
-pub(crate) fn taylor_degree(theta: f64) -> usize {
-    let target = 0.25 * f64::EPSILON * (-theta).exp();
-    let mut term = 1.0; // θ^j / j!
-    for j in 1..MAX_COEFFS {
-        term *= theta / j as f64;
-        if term <= target {
-            return j - 1;
-        }
-    }
-    MAX_COEFFS - 1
 }
 
 impl<const N: usize> ExactPropagator<N> {
@@ -336,40 +330,63 @@ impl<const N: usize> ExactPropagator<N> {
         let z0 = self.balanced_initial(x0)?;
         let w = self.output_rows(weights);
         let len = self.degree + 1;
-        // Φ's columns and the state as plain arrays: the product below is N axpys of constant
-        // length, which the compiler unrolls and vectorises.
-        let cols: &[[f64; N]; N] = &self.phi.data.0;
-        let mut z: [f64; N] = z0.data.0[0];
-        let mut start = w.ends(&z);
-        let mut kept: Option<(usize, [f64; N])> = None;
-        for k in 0..self.n_steps {
-            let mut next = [0.0; N];
-            for (col, &zj) in cols.iter().zip(&z) {
-                for (ni, &ci) in next.iter_mut().zip(col) {
-                    *ni += ci * zj;
-                }
+        let blocks = BlockRows::new(&self.phi, &w);
+        let phi: &[[f64; N]; N] = &self.phi.data.0;
+        // z at fine step i of a block from its start z_K: i products by Φ (only where a
+        // polynomial is built).
+        let fine_state = |zk: &[f64; N], i: usize| {
+            let mut z = *zk;
+            for _ in 0..i {
+                z = mat_vec(phi, &z);
             }
-            let end = w.ends(&next);
+            z
+        };
+        let mut zk: [f64; N] = z0.data.0[0];
+        let mut start = w.ends(&zk);
+        let mut kept: Option<(usize, [f64; N], usize)> = None;
+        let mut k = 0;
+        while k < self.n_steps {
+            let vals = blocks.ends(&zk);
+            let in_block = BLOCK_STEPS.min(self.n_steps - k);
             // A non-finite state makes every end value NaN (0 · ∞ is NaN too), so one test
-            // per step suffices; the entry is then found for the message.
-            if !(end.y + end.dy + end.ddy).is_finite() {
-                if let Some(index) = next.iter().position(|v| !v.is_finite()) {
-                    return Err(SolverError::NonFiniteState {
-                        t: (k + 1) as f64 * self.h,
-                        index,
-                    });
+            // per block suffices; the state entry is then found for the message.
+            if !vals[..in_block].iter().flatten().sum::<f64>().is_finite() {
+                for (i, v) in vals[..in_block].iter().enumerate() {
+                    let z = fine_state(&zk, i + 1);
+                    if !(v[0] + v[1] + v[2]).is_finite()
+                        && let Some(index) = z.iter().position(|v| !v.is_finite())
+                    {
+                        return Err(SolverError::NonFiniteState {
+                            t: (k + i + 1) as f64 * self.h,
+                            index,
+                        });
+                    }
                 }
             }
-            let t0 = k as f64 * self.h;
-            let poly = || OutputSegment::from_array(t0, self.h, w.coeffs_of(&z), len);
-            if on_step(t0, self.h, start, end, &poly) {
-                kept = Some((k, z));
+            for (i, v) in vals[..in_block].iter().enumerate() {
+                let end = StepEnd {
+                    y: v[0],
+                    dy: v[1],
+                    ddy: 2.0 * v[2],
+                };
+                let t0 = (k + i) as f64 * self.h;
+                let poly = || {
+                    let z = fine_state(&zk, i);
+                    OutputSegment::from_array(t0, self.h, w.coeffs_of(&z), len)
+                };
+                if on_step(t0, self.h, start, end, &poly) {
+                    kept = Some((k, zk, i));
+                }
+                start = end;
             }
-            start = end;
-            z = next;
+            k += in_block;
+            if k < self.n_steps {
+                zk = mat_vec(&blocks.phi_block, &zk);
+            }
         }
-        Ok(kept.map(|(k, z)| {
-            OutputSegment::from_array(k as f64 * self.h, self.h, w.coeffs_of(&z), len)
+        Ok(kept.map(|(k, zk, i)| {
+            let z = fine_state(&zk, i);
+            OutputSegment::from_array((k + i) as f64 * self.h, self.h, w.coeffs_of(&z), len)
         }))
     }
 
@@ -460,6 +477,57 @@ impl<const N: usize> OutputRows<N> {
     }
 }
 
+/// Grid steps per block of the metrics' step loop ([`BlockRows`]); a power of two, so that
+/// Φ^BLOCK_STEPS is formed by squarings.
+const BLOCK_STEPS: usize = 8;
+const _: () = assert!(BLOCK_STEPS.is_power_of_two());
+
+/// The metrics' step loop in blocks of [`BLOCK_STEPS`] grid steps: from the state z_K at a
+/// block's start, the end values at its fine points are (w_r Φⁱ)·z_K (r = 0, 1, 2 for y,
+/// dy/dθ, ½ d²y/dθ²; i = 1 … 8), and the next block starts at Φ⁸ z_K. Per grid step that is
+/// 3N + N²/8 products instead of the N² + 3N of stepping by Φ, with the same values up to
+/// round-off (the rows and Φ⁸ are formed once per propagator run).
+struct BlockRows<const N: usize> {
+    /// Column j holds (w_r Φⁱ)_j for i = 1 … 8, r = 0, 1, 2 at `cols[j][3(i − 1) + r]`: one
+    /// contiguous axpy of length 3 · 8 per state.
+    cols: [[f64; 3 * BLOCK_STEPS]; N],
+    /// Φ⁸, column-major.
+    phi_block: [[f64; N]; N],
+}
+
+impl<const N: usize> BlockRows<N> {
+    fn new(phi: &SMatrix<f64, N, N>, w: &OutputRows<N>) -> Self {
+        let mut cols = [[0.0; 3 * BLOCK_STEPS]; N];
+        for r in 0..3 {
+            // Row vector w_r Φⁱ, advanced by one product with Φ per i.
+            let mut row = SVector::<f64, N>::from_column_slice(&w.w3[r]);
+            for i in 0..BLOCK_STEPS {
+                row = phi.transpose() * row;
+                for (j, col) in cols.iter_mut().enumerate() {
+                    col[3 * i + r] = row[j];
+                }
+            }
+        }
+        let mut p = phi.data.0;
+        for _ in 0..BLOCK_STEPS.trailing_zeros() {
+            p = mat_mul(&p, &p);
+        }
+        Self { cols, phi_block: p }
+    }
+
+    /// [y, dy/dθ, ½ d²y/dθ²] at the block's fine points i = 1 … 8 from its start state.
+    #[inline]
+    fn ends(&self, zk: &[f64; N]) -> [[f64; 3]; BLOCK_STEPS] {
+        let mut v = [0.0; 3 * BLOCK_STEPS];
+        for (col, &zj) in self.cols.iter().zip(zk) {
+            for (a, &c) in v.iter_mut().zip(col) {
+                *a += c * zj;
+            }
+        }
+        std::array::from_fn(|i| [v[3 * i], v[3 * i + 1], v[3 * i + 2]])
+    }
+}
+
 /// Propagates x′ = A x exactly from x(0) = x₀ over [0, window] with the given settings.
 pub fn propagate_exact<const N: usize>(
     a: &SMatrix<f64, N, N>,
@@ -531,30 +599,6 @@ impl<const N: usize> DenseOutput<N> for ExactTrajectory<N> {
                 w.coeffs(z),
                 len,
             ));
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn taylor_degree_is_the_smallest_below_round_off() {
-        // Independent check of the stopping rule θ^{m+1}/(m+1)! · e^θ ≤ ε/4 at θ = 1:
-        // 1/19! · e = 2.2e-17 ≤ 5.6e-17 but 1/18! · e = 4.2e-16 > 5.6e-17, so m = 18.
-        assert_eq!(taylor_degree(1.0), 18);
-        assert_eq!(taylor_degree(0.0), 0);
-        for theta in [0.1, 0.5, 1.0, 2.0, 4.0] {
-            let m = taylor_degree(theta);
-            let tail =
-                |m: usize| (1..=m + 1).fold(1.0, |acc, j| acc * theta / j as f64) * theta.exp();
-            assert!(tail(m) <= 0.25 * f64::EPSILON, "θ = {theta}, m = {m}");
-            assert!(
-                m == 0 || tail(m - 1) > 0.25 * f64::EPSILON,
-                "θ = {theta}, m = {m}"
-            );
-            assert!(m < MAX_COEFFS);
         }
     }
 }

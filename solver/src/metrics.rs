@@ -23,8 +23,18 @@
 //! grid rule (no mode turns by more than θ_max = 1 rad per step) and the accuracy-controlled
 //! steps of DP5 make that hold for any response that is resolved at all. A pair of extrema
 //! closer together than that (a ripple far below the integration error) is not resolved.
-//! On the exact path only three dot products per grid point are needed for the ends; the full
-//! Taylor polynomial is built on the ~20 % of steps where an event may lie.
+//! On the exact path only the end values per grid point are needed; the full Taylor polynomial
+//! is built only where something must be located:
+//! - a step whose y′ changes sign once with y″ of one sign holds one extremum, bounded by the
+//!   larger end value and the end tangents' intersection; it is counted, and located only if
+//!   those bounds allow it to change the peak or the second peak (or extrema are recorded);
+//! - an inflection step whose y″ first drives |y′| up has its smallest |y′| at an end, so no
+//!   extremum;
+//! - a band exit (|y| > b at a step's start only) is certain from the end values; only the
+//!   last one is located, at the end of the run, on the kept step.
+//!
+//! The located events are the same roots of the same polynomials as if every step were built,
+//! so the metrics do not depend on which steps were skipped.
 //!
 //! ## Definitions (docs/model.md)
 //! - peak: max |y| over [0, T], attained at an extremum or at an end of the window;
@@ -269,6 +279,7 @@ const BOUND_MARGIN: f64 = 1e-9;
 /// the values and slopes (d/dθ) at its ends: y lies below both end tangents if concave (a
 /// maximum, `sa` > 0 > `sb`) and above them if convex, so the extremum lies between the larger
 /// end value and the tangents' intersection.
+#[inline(always)]
 fn extremum_bounds(start: StepEnd, end: StepEnd, maximum: bool) -> (f64, f64) {
     let flip = if maximum { 1.0 } else { -1.0 };
     let (ya, yb, sa, sb) = (flip * start.y, flip * end.y, flip * start.dy, flip * end.dy);
@@ -307,6 +318,7 @@ impl MetricsAccumulator {
     }
 
     /// The last band exit so far is at `t`, located: it supersedes any pending one.
+    #[inline(always)]
     fn set_outside(&mut self, t: f64) {
         self.last_outside = Some(t);
         self.pending = None;
@@ -314,6 +326,7 @@ impl MetricsAccumulator {
 
     /// Whether an extremum with y in [lo, hi] could change the peak or the second peak (or
     /// must be recorded): if not, it is counted without being located.
+    #[inline(always)]
     fn extremum_matters(&self, lo: f64, hi: f64) -> bool {
         let most = lo.abs().max(hi.abs()) * (1.0 + BOUND_MARGIN);
         let main_sign = sign(self.peak_value);
@@ -406,7 +419,8 @@ impl MetricsAccumulator {
     ///
     /// - If neither y′ nor y″ changes sign between the ends, y′ is monotone and keeps its sign
     ///   (given at most one root of y″ per step, see the module docs), so y is monotone on the
-    ///   step and there is nothing to solve.
+    ///   step and there is nothing to solve. The same holds if y″ changes sign but first
+    ///   drives |y′| up: y′ is then unimodal with its smallest |y′| at an end.
     /// - If y′ changes sign once and y″ does not (one extremum, y concave or convex), the
     ///   extremum lies between the larger end value and the end tangents' intersection; it is
     ///   located only if those bounds allow it to change the peak or the second peak (or
@@ -414,6 +428,7 @@ impl MetricsAccumulator {
     /// - A band exit (|y| > b at the start, ≤ b at the end, on a step with no located
     ///   extremum) is certain from the end values; it is left pending.
     #[must_use]
+    #[inline(always)]
     pub(crate) fn push_lazy<F: Fn() -> OutputSegment>(
         &mut self,
         t0: f64,
@@ -421,6 +436,47 @@ impl MetricsAccumulator {
         start: StepEnd,
         end: StepEnd,
         poly: F,
+    ) -> bool {
+        let slope = self.slope_sign;
+        if self.started && slope != 0 && sign(start.dy) == slope {
+            let inflects = start.ddy * end.ddy < 0.0;
+            let end_slope = sign(end.dy);
+            // y′ keeps its sign: y′ is monotone (no inflection), or unimodal with its largest
+            // |y′| inside (y″ first drives y′ away from zero, then back, once), so its
+            // smallest |y′| is at an end.
+            if end_slope == slope && (!inflects || sign(start.ddy) == slope) {
+                let keep = self.band_lazy(t0, h, start, end, false);
+                self.finish_step(t0, h, end);
+                return keep;
+            }
+            if end_slope == -slope && !inflects {
+                let (lo, hi) = extremum_bounds(start, end, slope > 0);
+                let within = lo.abs().max(hi.abs()) <= self.band && start.y.abs() <= self.band;
+                let exits = end.y.abs() <= self.band && start.y.abs() > self.band;
+                // Left unlocated when it cannot change the peaks and the band bookkeeping
+                // needs no position either: |y| stays above the band at the end, never leaves
+                // it, or leaves it for certain (pending).
+                if !self.extremum_matters(lo, hi) && (end.y.abs() > self.band || within || exits) {
+                    self.extremum_count += 1;
+                    self.slope_sign = -slope;
+                    let keep = self.band_lazy(t0, h, start, end, true);
+                    self.finish_step(t0, h, end);
+                    return keep;
+                }
+            }
+        }
+        self.push_located(t0, h, start, end, &poly)
+    }
+
+    /// [`Self::push_lazy`] on a step where something must be located on the polynomial.
+    #[inline(never)]
+    fn push_located(
+        &mut self,
+        t0: f64,
+        h: f64,
+        start: StepEnd,
+        end: StepEnd,
+        poly: &dyn Fn() -> OutputSegment,
     ) -> bool {
         if !self.started {
             self.started = true;
@@ -431,25 +487,6 @@ impl MetricsAccumulator {
         }
         let flips = |slope: i8, v: f64| slope != 0 && sign(v) == -slope;
         let inflects = start.ddy * end.ddy < 0.0;
-        let one_flip = !inflects
-            && self.slope_sign != 0
-            && sign(start.dy) == self.slope_sign
-            && sign(end.dy) == -self.slope_sign;
-        if one_flip {
-            let (lo, hi) = extremum_bounds(start, end, self.slope_sign > 0);
-            let within = lo.abs().max(hi.abs()) <= self.band && start.y.abs() <= self.band;
-            let exits = end.y.abs() <= self.band && start.y.abs() > self.band;
-            // Left unlocated when it cannot change the peaks and the band bookkeeping needs
-            // no position either: |y| stays above the band at the end, never leaves it, or
-            // leaves it for certain (pending).
-            if !self.extremum_matters(lo, hi) && (end.y.abs() > self.band || within || exits) {
-                self.extremum_count += 1;
-                self.slope_sign = -self.slope_sign;
-                let keep = self.band_lazy(t0, h, start, end, true);
-                self.finish_step(t0, h, end);
-                return keep;
-            }
-        }
         let needs_roots = inflects
             || self.slope_sign == 0
             || flips(self.slope_sign, start.dy)
@@ -489,6 +526,7 @@ impl MetricsAccumulator {
     /// whether the step holds one unlocated extremum, for [`Self::resolve_pending`]; such a
     /// step may only come here if its extremum is known to stay within the band when both
     /// ends do.
+    #[inline(always)]
     fn band_lazy(&mut self, t0: f64, h: f64, start: StepEnd, end: StepEnd, extremum: bool) -> bool {
         if end.y.abs() > self.band {
             self.set_outside(t0 + h);
@@ -552,6 +590,7 @@ impl MetricsAccumulator {
         self.band_piece(t0, h, (a, 1.0), (ya, end.y), (sa, end.dy), &poly);
     }
 
+    #[inline(always)]
     fn finish_step(&mut self, t0: f64, h: f64, end: StepEnd) {
         self.final_value = end.y;
         self.final_outside = end.y.abs() > self.band;
