@@ -7,7 +7,9 @@
 //! [`crate::linear`], so m = 18 at ‖Y‖₁ = 1 and the truncation error is below round-off),
 //! evaluated by Paterson–Stockmeyer: with the powers Y², Y³, Y⁴ formed once,
 //! p(Y) = Σₖ Bₖ(Y) (Y⁴)ᵏ, each Bₖ a cubic in Y, by Horner in Y⁴. For m = 18 that is 3 + 4 = 7
-//! matrix products (Horner in Y would take 18), then s squarings.
+//! matrix products (Horner in Y would take 18), then s squarings. (When m is a multiple of 4
+//! the last block is a scalar and its product by Y⁴ could be saved; that happens only at
+//! small norms, where the products are few anyway.)
 //!
 //! The exact propagator chooses h so that ‖Bh‖₁ ≤ θ_max ≤ 4, so s ≤ 2 (s = 0 at the default
 //! θ_max = 1). Everything is on the stack: the propagator's set-up allocates nothing.
@@ -18,6 +20,7 @@
 
 use nalgebra::SMatrix;
 
+use crate::kernel::mat_mul;
 use crate::poly::MAX_COEFFS;
 
 /// Block size q of the Paterson–Stockmeyer scheme: powers Y … Y^q are formed once.
@@ -34,29 +37,6 @@ pub(crate) fn taylor_degree(theta: f64) -> usize {
         }
     }
     MAX_COEFFS - 1
-}
-
-/// M z for a column-major N × N array: N axpys of constant length, which the compiler
-/// unrolls and vectorises.
-#[inline]
-pub(crate) fn mat_vec<const N: usize>(cols: &[[f64; N]; N], z: &[f64; N]) -> [f64; N] {
-    let mut next = [0.0; N];
-    for (col, &zj) in cols.iter().zip(z) {
-        for (ni, &ci) in next.iter_mut().zip(col) {
-            *ni += ci * zj;
-        }
-    }
-    next
-}
-
-/// A B for column-major N × N arrays: column j of the product is A times column j of B.
-#[inline]
-pub(crate) fn mat_mul<const N: usize>(a: &[[f64; N]; N], b: &[[f64; N]; N]) -> [[f64; N]; N] {
-    let mut c = [[0.0; N]; N];
-    for (cj, bj) in c.iter_mut().zip(b) {
-        *cj = mat_vec(a, bj);
-    }
-    c
 }
 
 /// The 1-norm ‖X‖₁ (largest column sum of |xᵢⱼ|).
@@ -77,53 +57,41 @@ pub(crate) fn expm<const N: usize>(x: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N>
         0
     };
     let y = (x * 2f64.powi(-s)).data.0;
-    let m = taylor_degree(norm_1(&SMatrix::from_data(nalgebra::ArrayStorage(y)))).max(1);
+    let m = taylor_degree(norm * 2f64.powi(-s)).max(1);
     // Taylor coefficients 1/j!.
     let mut coeff = [0.0; MAX_COEFFS];
     coeff[0] = 1.0;
     for j in 1..=m {
         coeff[j] = coeff[j - 1] / j as f64;
     }
-    let mut eye = [[0.0; N]; N];
-    for (i, col) in eye.iter_mut().enumerate() {
-        col[i] = 1.0;
+    // powers[l − 1] = Yˡ for l = 1 … q (only those the degree needs).
+    let mut powers = [y; BLOCK];
+    for l in 2..=BLOCK.min(m) {
+        powers[l - 1] = mat_mul(&powers[l - 2], &y);
     }
-    // powers[l] = Yˡ for l ≤ BLOCK.
-    let mut powers = [eye; BLOCK + 1];
-    for l in 1..=BLOCK.min(m) {
-        powers[l] = if l == 1 {
-            y
-        } else {
-            mat_mul(&powers[l - 1], &y)
-        };
-    }
-    // Bₖ(Y) = Σ_{l<q} a_{kq+l} Yˡ (the last block takes the remaining coefficients).
-    let block = |k: usize| {
-        let mut b = [[0.0; N]; N];
-        for (l, power) in powers[..BLOCK].iter().enumerate() {
+    // p += Bₖ(Y) = Σ_{l<q} a_{kq+l} Yˡ (the last block takes the remaining coefficients).
+    let add_block = |p: &mut [[f64; N]; N], k: usize| {
+        for l in 0..BLOCK {
             let j = k * BLOCK + l;
-            if j <= m {
-                add_scaled(&mut b, power, coeff[j]);
+            if j > m {
+                break;
+            }
+            if l == 0 {
+                for (i, col) in p.iter_mut().enumerate() {
+                    col[i] += coeff[j];
+                }
+            } else {
+                add_scaled(p, &powers[l - 1], coeff[j]);
             }
         }
-        b
     };
+    // Horner in Y^q: p = (… (B_r Y^q + B_{r−1}) Y^q + …) + B₀.
     let r = m / BLOCK;
-    let mut p;
-    if m.is_multiple_of(BLOCK) && r > 0 {
-        // Degree m = rq: the last block is a_m I alone, so start one level down with a_m Y^q.
-        p = block(r - 1);
-        add_scaled(&mut p, &powers[BLOCK], coeff[m]);
-        for k in (0..r - 1).rev() {
-            p = mat_mul(&p, &powers[BLOCK]);
-            add_scaled(&mut p, &block(k), 1.0);
-        }
-    } else {
-        p = block(r);
-        for k in (0..r).rev() {
-            p = mat_mul(&p, &powers[BLOCK]);
-            add_scaled(&mut p, &block(k), 1.0);
-        }
+    let mut p = [[0.0; N]; N];
+    add_block(&mut p, r);
+    for k in (0..r).rev() {
+        p = mat_mul(&p, &powers[BLOCK - 1]);
+        add_block(&mut p, k);
     }
     for _ in 0..s {
         p = mat_mul(&p, &p);
@@ -132,6 +100,7 @@ pub(crate) fn expm<const N: usize>(x: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N>
 }
 
 /// acc += f · m, entrywise.
+#[inline]
 fn add_scaled<const N: usize>(acc: &mut [[f64; N]; N], m: &[[f64; N]; N], f: f64) {
     for (ac, mc) in acc.iter_mut().zip(m) {
         for (a, &v) in ac.iter_mut().zip(mc) {

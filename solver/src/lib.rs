@@ -48,6 +48,7 @@ pub mod error;
 mod expm;
 pub mod guard;
 pub mod integrate;
+mod kernel;
 pub mod linear;
 pub mod metrics;
 pub mod modal;

@@ -36,9 +36,9 @@ use nalgebra::{SMatrix, SVector};
 
 use crate::error::{SolverError, check_finite, check_initial_state, check_matrix_finite};
 pub(crate) use crate::expm::taylor_degree;
-use crate::expm::{mat_mul, mat_vec};
 use crate::integrate::{DenseOutput, check_time};
-use crate::poly::{MAX_COEFFS, OutputSegment, StepEnd};
+use crate::kernel::{cols_times, mat_mul, mat_vec};
+use crate::poly::{Fast, MAX_COEFFS, OutputSegment, StepEnd, StepSink};
 
 /// Settings of exact propagation; build them with [`ExactSettings::builder`].
 ///
@@ -307,20 +307,16 @@ impl<const N: usize> ExactPropagator<N> {
         Ok(())
     }
 
-    /// The metrics' fast path: per step, y, dy/dθ, d²y/dθ² at both ends from three dot products
-    /// at each grid point, and a builder of the step's full polynomial that the metrics call
-    /// only where an event must be located. `on_step` returns true to have the step kept: the
-    /// polynomial of the last kept step is returned (the metrics' pending band exit).
-    /// Allocates nothing.
-    pub(crate) fn run_output_lazy<F>(
+    /// The metrics' fast path: per step, y, dy/dθ, d²y/dθ² at both ends (in blocks, see the
+    /// module docs) to [`StepSink::fast`], and the step's full polynomial to
+    /// [`StepSink::located`] only where the sink asks for it. The polynomial of the last step
+    /// the sink asked to keep is returned (the metrics' pending band exit). Allocates nothing.
+    pub(crate) fn run_output_lazy<S: StepSink>(
         &self,
         x0: &SVector<f64, N>,
         weights: &SVector<f64, N>,
-        mut on_step: F,
-    ) -> Result<Option<OutputSegment>, SolverError>
-    where
-        F: FnMut(f64, f64, StepEnd, StepEnd, &dyn Fn() -> OutputSegment) -> bool,
-    {
+        on_step: &mut S,
+    ) -> Result<Option<OutputSegment>, SolverError> {
         if let Some(index) = crate::error::first_non_finite(weights) {
             return Err(SolverError::NonFiniteParameter {
                 name: "output weights",
@@ -363,18 +359,28 @@ impl<const N: usize> ExactPropagator<N> {
                     }
                 }
             }
+            // The latest fine state formed in this block (steps needing a polynomial come in
+            // time order, so each block forms at most 7 of them).
+            let mut cached = (0, zk);
             for (i, v) in vals[..in_block].iter().enumerate() {
                 let end = StepEnd {
                     y: v[0],
                     dy: v[1],
                     ddy: 2.0 * v[2],
                 };
-                let t0 = (k + i) as f64 * self.h;
-                let poly = || {
-                    let z = fine_state(&zk, i);
-                    OutputSegment::from_array(t0, self.h, w.coeffs_of(&z), len)
+                // Through i64: the same value, without the unsigned conversion's branches.
+                let t0 = (k + i) as i64 as f64 * self.h;
+                let keep = match on_step.fast(t0, self.h, start, end) {
+                    Fast::Done => false,
+                    Fast::Keep => true,
+                    Fast::Locate => {
+                        cached = (i, fine_state(&cached.1, i - cached.0));
+                        let z = cached.1;
+                        let poly = || OutputSegment::from_array(t0, self.h, w.coeffs_of(&z), len);
+                        on_step.located(t0, self.h, start, end, &poly)
+                    }
                 };
-                if on_step(t0, self.h, start, end, &poly) {
+                if keep {
                     kept = Some((k, zk, i));
                 }
                 start = end;
@@ -518,12 +524,7 @@ impl<const N: usize> BlockRows<N> {
     /// [y, dy/dθ, ½ d²y/dθ²] at the block's fine points i = 1 … 8 from its start state.
     #[inline]
     fn ends(&self, zk: &[f64; N]) -> [[f64; 3]; BLOCK_STEPS] {
-        let mut v = [0.0; 3 * BLOCK_STEPS];
-        for (col, &zj) in self.cols.iter().zip(zk) {
-            for (a, &c) in v.iter_mut().zip(col) {
-                *a += c * zj;
-            }
-        }
+        let v = cols_times(&self.cols, zk);
         std::array::from_fn(|i| [v[3 * i], v[3 * i + 1], v[3 * i + 2]])
     }
 }

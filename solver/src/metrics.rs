@@ -57,7 +57,7 @@ use crate::integrate::{
     DenseOutput, Dp5Settings, IntegrationStatus, Rk4Settings, dopri5::run_dp5, rk4::run_rk4,
 };
 use crate::linear::{ExactPropagator, ExactSettings};
-use crate::poly::{OutputSegment, StepEnd, monotone_root_hermite, sign};
+use crate::poly::{Fast, OutputSegment, StepEnd, StepSink, monotone_root_hermite, sign};
 
 /// The paper's window, s.
 pub const PAPER_WINDOW: f64 = 0.5;
@@ -437,40 +437,54 @@ impl MetricsAccumulator {
         end: StepEnd,
         poly: F,
     ) -> bool {
-        let slope = self.slope_sign;
-        if self.started && slope != 0 && sign(start.dy) == slope {
-            let inflects = start.ddy * end.ddy < 0.0;
-            let end_slope = sign(end.dy);
-            // y′ keeps its sign: y′ is monotone (no inflection), or unimodal with its largest
-            // |y′| inside (y″ first drives y′ away from zero, then back, once), so its
-            // smallest |y′| is at an end.
-            if end_slope == slope && (!inflects || sign(start.ddy) == slope) {
-                let keep = self.band_lazy(t0, h, start, end, false);
-                self.finish_step(t0, h, end);
-                return keep;
-            }
-            if end_slope == -slope && !inflects {
-                let (lo, hi) = extremum_bounds(start, end, slope > 0);
-                let within = lo.abs().max(hi.abs()) <= self.band && start.y.abs() <= self.band;
-                let exits = end.y.abs() <= self.band && start.y.abs() > self.band;
-                // Left unlocated when it cannot change the peaks and the band bookkeeping
-                // needs no position either: |y| stays above the band at the end, never leaves
-                // it, or leaves it for certain (pending).
-                if !self.extremum_matters(lo, hi) && (end.y.abs() > self.band || within || exits) {
-                    self.extremum_count += 1;
-                    self.slope_sign = -slope;
-                    let keep = self.band_lazy(t0, h, start, end, true);
-                    self.finish_step(t0, h, end);
-                    return keep;
-                }
-            }
+        match self.push_fast(t0, h, start, end) {
+            Fast::Done => false,
+            Fast::Keep => true,
+            Fast::Locate => self.push_located(t0, h, start, end, &poly),
         }
-        self.push_located(t0, h, start, end, &poly)
+    }
+
+    /// The part of [`Self::push_lazy`] that needs no polynomial: [`Fast::Locate`] if the step
+    /// must go to [`Self::push_located`] (nothing is changed then), otherwise the step is done
+    /// ([`Fast::Keep`]: and left pending).
+    #[inline(always)]
+    pub(crate) fn push_fast(&mut self, t0: f64, h: f64, start: StepEnd, end: StepEnd) -> Fast {
+        let slope = f64::from(self.slope_sign);
+        // d0, d1 > 0: y′ has the carried sign at the start (the end).
+        let (d0, d1) = (start.dy * slope, end.dy * slope);
+        if !(self.started && d0 > 0.0) {
+            return Fast::Locate;
+        }
+        let inflects = start.ddy * end.ddy < 0.0;
+        // y′ keeps its sign: y′ is monotone (no inflection), or unimodal with its largest
+        // |y′| inside (y″ first drives y′ away from zero, then back, once), so its smallest
+        // |y′| is at an end.
+        let extremum = if d1 > 0.0 && (!inflects || start.ddy * slope > 0.0) {
+            false
+        } else if d1 < 0.0 && !inflects {
+            let (lo, hi) = extremum_bounds(start, end, slope > 0.0);
+            let within = lo.abs().max(hi.abs()) <= self.band && start.y.abs() <= self.band;
+            let exits = end.y.abs() <= self.band && start.y.abs() > self.band;
+            // Left unlocated when it cannot change the peaks and the band bookkeeping needs
+            // no position either: |y| stays above the band at the end, never leaves it, or
+            // leaves it for certain (pending).
+            if self.extremum_matters(lo, hi) || !(end.y.abs() > self.band || within || exits) {
+                return Fast::Locate;
+            }
+            self.extremum_count += 1;
+            self.slope_sign = -self.slope_sign;
+            true
+        } else {
+            return Fast::Locate;
+        };
+        let keep = self.band_lazy(t0, h, start, end, extremum);
+        self.finish_step(t0, h, end);
+        if keep { Fast::Keep } else { Fast::Done }
     }
 
     /// [`Self::push_lazy`] on a step where something must be located on the polynomial.
     #[inline(never)]
-    fn push_located(
+    pub(crate) fn push_located(
         &mut self,
         t0: f64,
         h: f64,
@@ -729,6 +743,24 @@ impl MetricsAccumulator {
     }
 }
 
+impl StepSink for MetricsAccumulator {
+    #[inline(always)]
+    fn fast(&mut self, t0: f64, h: f64, start: StepEnd, end: StepEnd) -> Fast {
+        self.push_fast(t0, h, start, end)
+    }
+
+    fn located(
+        &mut self,
+        t0: f64,
+        h: f64,
+        start: StepEnd,
+        end: StepEnd,
+        poly: &dyn Fn() -> OutputSegment,
+    ) -> bool {
+        self.push_located(t0, h, start, end, poly)
+    }
+}
+
 fn check_band(band: f64) -> Result<(), SolverError> {
     if band.is_finite() && band >= 0.0 {
         Ok(())
@@ -820,9 +852,7 @@ pub fn evaluate_output_exact<const N: usize>(
 ) -> Result<ResponseMetrics, SolverError> {
     check_band(band)?;
     let mut acc = MetricsAccumulator::new(band, false);
-    let kept = prop.run_output_lazy(x0, output, |t0, h, start, end, poly| {
-        acc.push_lazy(t0, h, start, end, poly)
-    })?;
+    let kept = prop.run_output_lazy(x0, output, &mut acc)?;
     Ok(acc.finish_kept(IntegrationStatus::Completed, kept).metrics)
 }
 

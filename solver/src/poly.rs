@@ -19,6 +19,35 @@ pub(crate) struct StepEnd {
     pub(crate) ddy: f64,
 }
 
+/// What a step consumer made of a step from its end values alone ([`StepSink::fast`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Fast {
+    /// Done.
+    Done,
+    /// Done, and the step must be kept: its polynomial is wanted after the run.
+    Keep,
+    /// Something must be located on the step's polynomial: call [`StepSink::located`].
+    Locate,
+}
+
+/// A consumer of a propagator's steps (the metrics), defined here, below both, so that data
+/// flows one way: propagator → metrics. Per step the propagator calls [`StepSink::fast`] with
+/// the end values, and [`StepSink::located`] with a polynomial builder only if asked to;
+/// either returns whether the step must be kept.
+pub(crate) trait StepSink {
+    /// The step from y, dy/dθ and d²y/dθ² at its ends.
+    fn fast(&mut self, t0: f64, h: f64, start: StepEnd, end: StepEnd) -> Fast;
+    /// The step again, with its polynomial at hand; true if it must be kept.
+    fn located(
+        &mut self,
+        t0: f64,
+        h: f64,
+        start: StepEnd,
+        end: StepEnd,
+        poly: &dyn Fn() -> OutputSegment,
+    ) -> bool;
+}
+
 /// A scalar output y = c·x on one step, as y(t₀ + θh) = Σⱼ `coeffs[j]` θʲ for θ ∈ [0, 1].
 #[derive(Debug, Clone, Copy)]
 pub struct OutputSegment {
