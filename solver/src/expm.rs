@@ -20,7 +20,7 @@
 
 use nalgebra::SMatrix;
 
-use crate::kernel::mat_mul;
+use crate::kernel::{add_scaled, mat_mul};
 use crate::poly::MAX_COEFFS;
 
 /// Block size q of the Paterson–Stockmeyer scheme: powers Y … Y^q are formed once.
@@ -97,16 +97,6 @@ pub(crate) fn expm<const N: usize>(x: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N>
         p = mat_mul(&p, &p);
     }
     SMatrix::from_data(nalgebra::ArrayStorage(p))
-}
-
-/// acc += f · m, entrywise.
-#[inline]
-fn add_scaled<const N: usize>(acc: &mut [[f64; N]; N], m: &[[f64; N]; N], f: f64) {
-    for (ac, mc) in acc.iter_mut().zip(m) {
-        for (a, &v) in ac.iter_mut().zip(mc) {
-            *a += f * v;
-        }
-    }
 }
 
 #[cfg(test)]

@@ -1,10 +1,10 @@
-//! The two dense kernels of the exact path: M z for a column-major M × N array and the product
-//! of two N × N arrays, with the same results on every x86-64 CPU and twice the width where
-//! the CPU has AVX2.
+//! The dense kernels of the exact path (M z for a column-major M × N array, the product of two
+//! N × N arrays, and acc += f·M), with the same results on every x86-64 CPU and twice the width
+//! where the CPU has AVX2.
 //!
 //! ## Why a second compilation
 //! The crate is compiled for baseline x86-64 (SSE2: two f64 lanes). The kernels are axpys of
-//! constant length (column j of M times zⱼ added to the result), so each lane is its own
+//! constant length (column j of M times zⱼ added to the result) or entrywise, so each lane is its own
 //! running sum in a fixed order: compiled for AVX2 (four lanes) they do exactly the same
 //! multiplications and additions in the same order, only more per instruction, and the
 //! results are identical bit for bit (Rust never fuses a·b + c into an FMA by itself). The
@@ -66,6 +66,45 @@ pub(crate) fn mat_mul<const N: usize>(a: &[[f64; N]; N], b: &[[f64; N]; N]) -> [
     std::array::from_fn(|j| cols_times_body(a, &b[j]))
 }
 
+/// acc += f · m entrywise (one product and one sum per entry: the order cannot differ).
+#[inline(always)]
+fn add_scaled_body<const M: usize, const N: usize>(
+    acc: &mut [[f64; M]; N],
+    m: &[[f64; M]; N],
+    f: f64,
+) {
+    for (ac, mc) in acc.iter_mut().zip(m) {
+        for (a, &v) in ac.iter_mut().zip(mc) {
+            *a += f * v;
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn add_scaled_avx2<const M: usize, const N: usize>(
+    acc: &mut [[f64; M]; N],
+    m: &[[f64; M]; N],
+    f: f64,
+) {
+    add_scaled_body(acc, m, f)
+}
+
+/// acc += f · m, entrywise.
+#[inline]
+pub(crate) fn add_scaled<const M: usize, const N: usize>(
+    acc: &mut [[f64; M]; N],
+    m: &[[f64; M]; N],
+    f: f64,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked on the line above.
+        return unsafe { add_scaled_avx2(acc, m, f) };
+    }
+    add_scaled_body(acc, m, f)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -89,6 +128,10 @@ mod tests {
         assert_eq!(mat_mul(&a, &b), base_mm);
         assert_eq!(cols_times(&c, &z), cols_times_body(&c, &z));
         assert_eq!(mat_vec(&a, &z), cols_times_body(&a, &z));
+        let (mut x, mut y) = (a, a);
+        add_scaled(&mut x, &b, 0.37);
+        add_scaled_body(&mut y, &b, 0.37);
+        assert_eq!(x, y);
         // And against a plain triple loop in the same order (an independent spelling).
         for j in 0..9 {
             for i in 0..9 {

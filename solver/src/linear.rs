@@ -30,6 +30,12 @@
 //! z_{K+1} = Φ⁸ z_K (3N + N²/8 products per step instead of N² + 3N); a step's state, when its
 //! polynomial is needed, is Φⁱ z_K.
 //!
+//! Nothing here decomposes A: a defective or nearly defective A (a Jordan block, a double
+//! root split by round-off) is no special case for the exact path, which is why the metrics
+//! use it and need no fallback. (The modal evaluator of [`crate::modal`], which sums
+//! eigenvector terms, falls back to this propagator when its eigenvector matrix is
+//! ill-conditioned.)
+//!
 //! Eigenvalues, natural frequencies and damping ratios of A are in [`crate::stability`].
 
 use nalgebra::{SMatrix, SVector};
@@ -244,6 +250,8 @@ impl<const N: usize> ExactPropagator<N> {
     }
 
     /// The rows wⱼ (j ≤ m) with y(t_k + θh) = Σⱼ (wⱼ·z_k) θʲ for the output y = c·x.
+    /// (Always inlined: built in the caller's frame, not copied there.)
+    #[inline(always)]
     pub(crate) fn output_rows(&self, weights: &SVector<f64, N>) -> OutputRows<N> {
         let mut w = SVector::<f64, N>::zeros();
         let mut rows = OutputRows {
@@ -502,6 +510,7 @@ struct BlockRows<const N: usize> {
 }
 
 impl<const N: usize> BlockRows<N> {
+    #[inline(always)]
     fn new(phi: &SMatrix<f64, N, N>, w: &OutputRows<N>) -> Self {
         let mut cols = [[0.0; 3 * BLOCK_STEPS]; N];
         for r in 0..3 {

@@ -314,3 +314,31 @@ fn dense_samples_of_the_output_and_its_derivative() {
         Err(SolverError::TimeOutOfRange { t, .. }) if t == 0.6
     ));
 }
+
+#[test]
+fn defective_matrix_on_the_exact_path_matches_the_closed_form() {
+    // A = [[−a, 1], [0, −a]] is a Jordan block: no eigenvector basis at all, the case where a
+    // modal sum breaks down. The exact path never decomposes A, so nothing changes for it:
+    // from x₀ = (0, 1), y = x₁ = t e^{−at}, with its one maximum 1/(a e) at t = 1/a and the
+    // band exit the root of t e^{−at} = b after it (bisected here on the closed form).
+    let a = 20.0;
+    let m = nalgebra::Matrix2::new(-a, 1.0, 0.0, -a);
+    let spec = ResponseSpec {
+        x0: SVector::<f64, 2>::new(0.0, 1.0),
+        output: SVector::<f64, 2>::new(1.0, 0.0),
+        window: 0.5,
+        band: 0.002,
+    };
+    let r = evaluate_response_exact(&m, &spec, &ExactSettings::default()).unwrap();
+    // Round-off of the exact path: ~1e-16 relative in y and y′; both roots (y′ = 0 at the
+    // maximum, y = b at the exit) are simple, so their times are good to ~1e-15 s; 1e-12 s
+    // is the metrics' promise.
+    assert!((r.peak - 1.0 / (a * std::f64::consts::E)).abs() < 1e-15);
+    assert!((r.peak_time - 1.0 / a).abs() < 1e-12, "{}", r.peak_time);
+    assert_eq!(r.extremum_count, 1);
+    assert_eq!(r.second_peak, 0.0);
+    let f = |t: f64| t * (-a * t).exp() - spec.band;
+    let exit = bisect(f, 1.0 / a, 0.5);
+    let ts = r.settling_time().unwrap();
+    assert!((ts - exit).abs() < 1e-12, "{ts} vs {exit}");
+}
