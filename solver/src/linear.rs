@@ -259,12 +259,13 @@ impl<const N: usize> ExactPropagator<N> {
             w3: [[0.0; N]; 3],
             len: self.degree + 1,
         };
-        let bt = self.b.transpose() * self.h;
+        // (Bh)ᵀ as column-major columns, for the kernel: column i is row i of Bh.
+        let bth = (self.b.transpose() * self.h).data.0;
         for j in 0..rows.len {
             w = if j == 0 {
                 weights.component_mul(&self.d)
             } else {
-                (bt * w) / j as f64
+                SVector::from(mat_vec(&bth, &w.data.0[0])) / j as f64
             };
             rows.w[j].copy_from_slice(w.as_slice());
             if j < 3 {
@@ -513,11 +514,12 @@ impl<const N: usize> BlockRows<N> {
     #[inline(always)]
     fn new(phi: &SMatrix<f64, N, N>, w: &OutputRows<N>) -> Self {
         let mut cols = [[0.0; 3 * BLOCK_STEPS]; N];
+        let phi_t = phi.transpose().data.0;
         for r in 0..3 {
             // Row vector w_r Φⁱ, advanced by one product with Φ per i.
-            let mut row = SVector::<f64, N>::from_column_slice(&w.w3[r]);
+            let mut row = w.w3[r];
             for i in 0..BLOCK_STEPS {
-                row = phi.transpose() * row;
+                row = mat_vec(&phi_t, &row);
                 for (j, col) in cols.iter_mut().enumerate() {
                     col[3 * i + r] = row[j];
                 }
