@@ -156,13 +156,9 @@ mod tests {
     fn agrees_with_nalgebra_on_non_normal_matrices() {
         // nalgebra's scaling-and-squaring Padé (an independent algorithm) on seeded
         // non-normal 9 × 9 matrices of 1-norm up to 4: agreement to a few ulps of ‖e^X‖.
-        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x2545_f491);
+        let mut next = || rng.random_range(-0.5..0.5);
         for trial in 0..50 {
             let mut x = SMatrix::<f64, 9, 9>::from_fn(|_, _| next());
             // Strongly non-normal: scale the upper triangle up.

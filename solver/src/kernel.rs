@@ -112,14 +112,9 @@ mod tests {
     #[test]
     fn both_copies_agree_bit_for_bit() {
         // Seeded values of all magnitudes: the AVX2 copy must do the same arithmetic.
-        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            let u = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-            u * 10f64.powi(((seed >> 3) % 13) as i32 - 6)
-        };
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x9e37_79b9);
+        let mut next = || rng.random_range(-0.5..0.5) * 10f64.powi(rng.random_range(-6..=6));
         let a: [[f64; 9]; 9] = std::array::from_fn(|_| std::array::from_fn(|_| next()));
         let b: [[f64; 9]; 9] = std::array::from_fn(|_| std::array::from_fn(|_| next()));
         let c: [[f64; 24]; 9] = std::array::from_fn(|_| std::array::from_fn(|_| next()));

@@ -397,6 +397,15 @@ impl<const N: usize> ExactPropagator<N> {
             k += in_block;
             if k < self.n_steps {
                 zk = mat_vec(&blocks.phi_block, &zk);
+                // The next block's start is a grid state too: report it at its own time.
+                if !zk.iter().sum::<f64>().is_finite()
+                    && let Some(index) = zk.iter().position(|v| !v.is_finite())
+                {
+                    return Err(SolverError::NonFiniteState {
+                        t: k as f64 * self.h,
+                        index,
+                    });
+                }
             }
         }
         Ok(kept.map(|(k, zk, i)| {
