@@ -23,8 +23,8 @@
 //! grid rule (no mode turns by more than θ_max = 1 rad per step) and the accuracy-controlled
 //! steps of DP5 make that hold for any response that is resolved at all. A pair of extrema
 //! closer together than that (a ripple far below the integration error) is not resolved.
-//! On the exact path only the end values per grid point are needed; the full Taylor polynomial
-//! is built only where something must be located:
+//! The step's polynomial is consulted only where something must be located (and on the exact
+//! path, which hands over the end values per grid point, only then built):
 //! - a step whose y′ changes sign once with y″ of one sign holds one extremum, bounded by the
 //!   larger end value and the end tangents' intersection; it is counted, and located only if
 //!   those bounds allow it to change the peak or the second peak (or extrema are recorded);
