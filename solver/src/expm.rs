@@ -20,6 +20,7 @@
 
 use nalgebra::SMatrix;
 
+use crate::guard::norm_1;
 use crate::kernel::{add_scaled, mat_mul};
 use crate::poly::MAX_COEFFS;
 
@@ -37,13 +38,6 @@ pub(crate) fn taylor_degree(theta: f64) -> usize {
         }
     }
     MAX_COEFFS - 1
-}
-
-/// The 1-norm ‖X‖₁ (largest column sum of |xᵢⱼ|).
-fn norm_1<const N: usize>(x: &SMatrix<f64, N, N>) -> f64 {
-    (0..N)
-        .map(|j| x.column(j).iter().map(|v| v.abs()).sum::<f64>())
-        .fold(0.0, f64::max)
 }
 
 /// e^X by scaling, Paterson–Stockmeyer Taylor and squaring (module docs). X must be finite

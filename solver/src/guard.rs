@@ -73,7 +73,17 @@ pub fn check_exact_steps<const N: usize>(
     let mut b = *a;
     // Safe after the scale check: balancing terminates on entries within 10^±100.
     nalgebra::linalg::balancing::balance_parlett_reinsch(&mut b);
-    let norm = norm_1(&b);
+    check_step_count(norm_1(&b), window, max_step_norm).map(|_| ())
+}
+
+/// The step count n = ⌈T ‖B‖₁ / θ_max⌉ of exact propagation with `norm` = ‖B‖₁ of the balanced
+/// matrix; more than [`MAX_EXACT_STEPS`] is [`SolverError::DynamicsTooFast`]. The propagator
+/// calls this on the B it has balanced itself.
+pub(crate) fn check_step_count(
+    norm: f64,
+    window: f64,
+    max_step_norm: f64,
+) -> Result<f64, SolverError> {
     let steps = (window * norm / max_step_norm).ceil();
     if steps > MAX_EXACT_STEPS {
         return Err(SolverError::DynamicsTooFast {
@@ -82,5 +92,5 @@ pub fn check_exact_steps<const N: usize>(
             steps,
         });
     }
-    Ok(())
+    Ok(steps)
 }

@@ -49,12 +49,6 @@ pub(crate) fn cols_times<const M: usize, const N: usize>(
     cols_times_body(cols, z)
 }
 
-/// M z for a column-major N × N array.
-#[inline]
-pub(crate) fn mat_vec<const N: usize>(cols: &[[f64; N]; N], z: &[f64; N]) -> [f64; N] {
-    cols_times(cols, z)
-}
-
 /// A B for column-major N × N arrays: column j of the product is A times column j of B.
 #[inline]
 pub(crate) fn mat_mul<const N: usize>(a: &[[f64; N]; N], b: &[[f64; N]; N]) -> [[f64; N]; N] {
@@ -122,7 +116,7 @@ mod tests {
         let base_mm: [[f64; 9]; 9] = std::array::from_fn(|j| cols_times_body(&a, &b[j]));
         assert_eq!(mat_mul(&a, &b), base_mm);
         assert_eq!(cols_times(&c, &z), cols_times_body(&c, &z));
-        assert_eq!(mat_vec(&a, &z), cols_times_body(&a, &z));
+        assert_eq!(cols_times(&a, &z), cols_times_body(&a, &z));
         let (mut x, mut y) = (a, a);
         add_scaled(&mut x, &b, 0.37);
         add_scaled_body(&mut y, &b, 0.37);

@@ -41,9 +41,9 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::error::{SolverError, check_finite, check_initial_state, check_matrix_finite};
-pub(crate) use crate::expm::taylor_degree;
+use crate::expm::taylor_degree;
 use crate::integrate::{DenseOutput, check_time};
-use crate::kernel::{cols_times, mat_mul, mat_vec};
+use crate::kernel::{cols_times, mat_mul};
 use crate::poly::{Fast, MAX_COEFFS, OutputSegment, StepEnd, StepSink};
 
 /// Settings of exact propagation; build them with [`ExactSettings::builder`].
@@ -177,14 +177,7 @@ impl<const N: usize> ExactPropagator<N> {
         let mut b = *a;
         let d = nalgebra::linalg::balancing::balance_parlett_reinsch(&mut b);
         let norm = crate::guard::norm_1(&b);
-        let by_norm = (window * norm / settings.max_step_norm).ceil();
-        if by_norm > crate::guard::MAX_EXACT_STEPS {
-            return Err(SolverError::DynamicsTooFast {
-                norm,
-                window,
-                steps: by_norm,
-            });
-        }
+        let by_norm = crate::guard::check_step_count(norm, window, settings.max_step_norm)?;
         let by_step = (window / settings.max_step).ceil();
         let n = by_norm.max(by_step).max(1.0);
         if n > 1e8 {
@@ -256,7 +249,6 @@ impl<const N: usize> ExactPropagator<N> {
         let mut w = SVector::<f64, N>::zeros();
         let mut rows = OutputRows {
             w: [[0.0; N]; MAX_COEFFS],
-            w3: [[0.0; N]; 3],
             len: self.degree + 1,
         };
         // (Bh)ᵀ as column-major columns, for the kernel: column i is row i of Bh.
@@ -265,12 +257,9 @@ impl<const N: usize> ExactPropagator<N> {
             w = if j == 0 {
                 weights.component_mul(&self.d)
             } else {
-                SVector::from(mat_vec(&bth, &w.data.0[0])) / j as f64
+                SVector::from(cols_times(&bth, &w.data.0[0])) / j as f64
             };
             rows.w[j].copy_from_slice(w.as_slice());
-            if j < 3 {
-                rows.w3[j].copy_from_slice(w.as_slice());
-            }
         }
         rows
     }
@@ -342,7 +331,7 @@ impl<const N: usize> ExactPropagator<N> {
         let fine_state = |zk: &[f64; N], i: usize| {
             let mut z = *zk;
             for _ in 0..i {
-                z = mat_vec(phi, &z);
+                z = cols_times(phi, &z);
             }
             z
         };
@@ -396,7 +385,7 @@ impl<const N: usize> ExactPropagator<N> {
             }
             k += in_block;
             if k < self.n_steps {
-                zk = mat_vec(&blocks.phi_block, &zk);
+                zk = cols_times(&blocks.phi_block, &zk);
                 // The next block's start is a grid state too: report it at its own time.
                 if !zk.iter().sum::<f64>().is_finite()
                     && let Some(index) = zk.iter().position(|v| !v.is_finite())
@@ -410,7 +399,7 @@ impl<const N: usize> ExactPropagator<N> {
         }
         Ok(kept.map(|(k, zk, i)| {
             let z = fine_state(&zk, i);
-            OutputSegment::from_array((k + i) as f64 * self.h, self.h, w.coeffs_of(&z), len)
+            OutputSegment::from_array((k + i) as i64 as f64 * self.h, self.h, w.coeffs_of(&z), len)
         }))
     }
 
@@ -450,8 +439,6 @@ impl<const N: usize> ExactPropagator<N> {
 #[derive(Debug, Clone)]
 pub(crate) struct OutputRows<const N: usize> {
     w: [[f64; N]; MAX_COEFFS],
-    /// w₀, w₁, w₂, for the per-step end values.
-    w3: [[f64; N]; 3],
     len: usize,
 }
 
@@ -486,7 +473,7 @@ impl<const N: usize> OutputRows<N> {
     /// y, dy/dθ and d²y/dθ² = (w₀·z, w₁·z, 2 w₂·z) at a grid point.
     #[inline]
     pub(crate) fn ends(&self, z: &[f64; N]) -> StepEnd {
-        let [r0, r1, r2] = &self.w3;
+        let [r0, r1, r2] = [&self.w[0], &self.w[1], &self.w[2]];
         let (mut y, mut dy, mut half_ddy) = (0.0, 0.0, 0.0);
         for i in 0..N {
             y += r0[i] * z[i];
@@ -526,9 +513,9 @@ impl<const N: usize> BlockRows<N> {
         let phi_t = phi.transpose().data.0;
         for r in 0..3 {
             // Row vector w_r Φⁱ, advanced by one product with Φ per i.
-            let mut row = w.w3[r];
+            let mut row = w.w[r];
             for i in 0..BLOCK_STEPS {
-                row = mat_vec(&phi_t, &row);
+                row = cols_times(&phi_t, &row);
                 for (j, col) in cols.iter_mut().enumerate() {
                     col[3 * i + r] = row[j];
                 }

@@ -437,101 +437,11 @@ impl MetricsAccumulator {
         end: StepEnd,
         poly: F,
     ) -> bool {
-        match self.push_fast(t0, h, start, end) {
+        match self.fast(t0, h, start, end) {
             Fast::Done => false,
             Fast::Keep => true,
-            Fast::Locate => self.push_located(t0, h, start, end, &poly),
+            Fast::Locate => self.located(t0, h, start, end, &poly),
         }
-    }
-
-    /// The part of [`Self::push_lazy`] that needs no polynomial: [`Fast::Locate`] if the step
-    /// must go to [`Self::push_located`] (nothing is changed then), otherwise the step is done
-    /// ([`Fast::Keep`]: and left pending).
-    #[inline(always)]
-    pub(crate) fn push_fast(&mut self, t0: f64, h: f64, start: StepEnd, end: StepEnd) -> Fast {
-        let slope = f64::from(self.slope_sign);
-        // d0, d1 > 0: y′ has the carried sign at the start (the end).
-        let (d0, d1) = (start.dy * slope, end.dy * slope);
-        if !(self.started && d0 > 0.0) {
-            return Fast::Locate;
-        }
-        let inflects = start.ddy * end.ddy < 0.0;
-        // y′ keeps its sign: y′ is monotone (no inflection), or unimodal with its largest
-        // |y′| inside (y″ first drives y′ away from zero, then back, once), so its smallest
-        // |y′| is at an end.
-        let extremum = if d1 > 0.0 && (!inflects || start.ddy * slope > 0.0) {
-            false
-        } else if d1 < 0.0 && !inflects {
-            let (lo, hi) = extremum_bounds(start, end, slope > 0.0);
-            let within = lo.abs().max(hi.abs()) <= self.band && start.y.abs() <= self.band;
-            let exits = end.y.abs() <= self.band && start.y.abs() > self.band;
-            // Left unlocated when it cannot change the peaks and the band bookkeeping needs
-            // no position either: |y| stays above the band at the end, never leaves it, or
-            // leaves it for certain (pending).
-            if self.extremum_matters(lo, hi) || !(end.y.abs() > self.band || within || exits) {
-                return Fast::Locate;
-            }
-            self.extremum_count += 1;
-            self.slope_sign = -self.slope_sign;
-            true
-        } else {
-            return Fast::Locate;
-        };
-        let keep = self.band_lazy(t0, h, start, end, extremum);
-        self.finish_step(t0, h, end);
-        if keep { Fast::Keep } else { Fast::Done }
-    }
-
-    /// [`Self::push_lazy`] on a step where something must be located on the polynomial.
-    #[inline(never)]
-    pub(crate) fn push_located(
-        &mut self,
-        t0: f64,
-        h: f64,
-        start: StepEnd,
-        end: StepEnd,
-        poly: &dyn Fn() -> OutputSegment,
-    ) -> bool {
-        if !self.started {
-            self.started = true;
-            self.peak_candidate(t0, start.y);
-            if start.y.abs() > self.band {
-                self.set_outside(t0);
-            }
-        }
-        let flips = |slope: i8, v: f64| slope != 0 && sign(v) == -slope;
-        let inflects = start.ddy * end.ddy < 0.0;
-        let needs_roots = inflects
-            || self.slope_sign == 0
-            || flips(self.slope_sign, start.dy)
-            || flips(self.slope_sign, end.dy);
-        let mut ext = [(0.0, 0.0); 2];
-        let mut n_ext = 0;
-        let boundary_flip = flips(self.slope_sign, start.dy);
-        if needs_roots {
-            let p = poly();
-            // An inflection with y′ far from zero is no extremum: |y′(θ) − y′(0)| ≤ V on [0, 1]
-            // with V = Σ_{j≥2} j|c_j| (in dy/dθ units), so |y′(0)| > V proves y′ keeps its sign.
-            let y_prime_bounded_away = self.slope_sign != 0 && !boundary_flip && {
-                let c = p.coeffs();
-                let v: f64 = c
-                    .iter()
-                    .enumerate()
-                    .skip(2)
-                    .map(|(j, cj)| j as f64 * cj.abs())
-                    .sum();
-                start.dy.abs() > v
-            };
-            if !y_prime_bounded_away {
-                self.locate_extrema(&p, t0, h, start, end, inflects, &mut ext, &mut n_ext);
-            }
-            self.band_pieces(t0, h, start, end, &ext[..n_ext], || p);
-            self.finish_step(t0, h, end);
-            return false;
-        }
-        let keep = self.band_lazy(t0, h, start, end, false);
-        self.finish_step(t0, h, end);
-        keep
     }
 
     /// Band bookkeeping of a step whose positions inside are not needed: |y| > b at the end
@@ -744,11 +654,46 @@ impl MetricsAccumulator {
 }
 
 impl StepSink for MetricsAccumulator {
+    /// The part of [`Self::push_lazy`] that needs no polynomial: [`Fast::Locate`] if the step
+    /// must go to [`StepSink::located`] (nothing is changed then), otherwise the step is done
+    /// ([`Fast::Keep`]: and left pending).
     #[inline(always)]
     fn fast(&mut self, t0: f64, h: f64, start: StepEnd, end: StepEnd) -> Fast {
-        self.push_fast(t0, h, start, end)
+        let slope = f64::from(self.slope_sign);
+        // d0, d1 > 0: y′ has the carried sign at the start (the end).
+        let (d0, d1) = (start.dy * slope, end.dy * slope);
+        if !(self.started && d0 > 0.0) {
+            return Fast::Locate;
+        }
+        let inflects = start.ddy * end.ddy < 0.0;
+        // y′ keeps its sign: y′ is monotone (no inflection), or unimodal with its largest
+        // |y′| inside (y″ first drives y′ away from zero, then back, once), so its smallest
+        // |y′| is at an end.
+        let extremum = if d1 > 0.0 && (!inflects || start.ddy * slope > 0.0) {
+            false
+        } else if d1 < 0.0 && !inflects {
+            let (lo, hi) = extremum_bounds(start, end, slope > 0.0);
+            let within = lo.abs().max(hi.abs()) <= self.band && start.y.abs() <= self.band;
+            let exits = end.y.abs() <= self.band && start.y.abs() > self.band;
+            // Left unlocated when it cannot change the peaks and the band bookkeeping needs
+            // no position either: |y| stays above the band at the end, never leaves it, or
+            // leaves it for certain (pending).
+            if self.extremum_matters(lo, hi) || !(end.y.abs() > self.band || within || exits) {
+                return Fast::Locate;
+            }
+            self.extremum_count += 1;
+            self.slope_sign = -self.slope_sign;
+            true
+        } else {
+            return Fast::Locate;
+        };
+        let keep = self.band_lazy(t0, h, start, end, extremum);
+        self.finish_step(t0, h, end);
+        if keep { Fast::Keep } else { Fast::Done }
     }
 
+    /// [`Self::push_lazy`] on a step where something must be located on the polynomial.
+    #[inline(never)]
     fn located(
         &mut self,
         t0: f64,
@@ -757,7 +702,46 @@ impl StepSink for MetricsAccumulator {
         end: StepEnd,
         poly: &dyn Fn() -> OutputSegment,
     ) -> bool {
-        self.push_located(t0, h, start, end, poly)
+        if !self.started {
+            self.started = true;
+            self.peak_candidate(t0, start.y);
+            if start.y.abs() > self.band {
+                self.set_outside(t0);
+            }
+        }
+        let flips = |slope: i8, v: f64| slope != 0 && sign(v) == -slope;
+        let inflects = start.ddy * end.ddy < 0.0;
+        let needs_roots = inflects
+            || self.slope_sign == 0
+            || flips(self.slope_sign, start.dy)
+            || flips(self.slope_sign, end.dy);
+        let mut ext = [(0.0, 0.0); 2];
+        let mut n_ext = 0;
+        let boundary_flip = flips(self.slope_sign, start.dy);
+        if needs_roots {
+            let p = poly();
+            // An inflection with y′ far from zero is no extremum: |y′(θ) − y′(0)| ≤ V on [0, 1]
+            // with V = Σ_{j≥2} j|c_j| (in dy/dθ units), so |y′(0)| > V proves y′ keeps its sign.
+            let y_prime_bounded_away = self.slope_sign != 0 && !boundary_flip && {
+                let c = p.coeffs();
+                let v: f64 = c
+                    .iter()
+                    .enumerate()
+                    .skip(2)
+                    .map(|(j, cj)| j as f64 * cj.abs())
+                    .sum();
+                start.dy.abs() > v
+            };
+            if !y_prime_bounded_away {
+                self.locate_extrema(&p, t0, h, start, end, inflects, &mut ext, &mut n_ext);
+            }
+            self.band_pieces(t0, h, start, end, &ext[..n_ext], || p);
+            self.finish_step(t0, h, end);
+            return false;
+        }
+        let keep = self.band_lazy(t0, h, start, end, false);
+        self.finish_step(t0, h, end);
+        keep
     }
 }
 

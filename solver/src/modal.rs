@@ -42,9 +42,10 @@ use std::ops::SubAssign;
 use nalgebra::{Complex, SMatrix, SVector};
 
 use crate::error::{SolverError, check_matrix_finite};
+use crate::expm::taylor_degree;
 use crate::integrate::IntegrationStatus;
+use crate::linear::ExactSettings;
 use crate::linear::propagate_exact;
-use crate::linear::{ExactSettings, taylor_degree};
 use crate::metrics::{
     MetricsAccumulator, ResponseAnalysis, ResponseMetrics, ResponseSpec, analyse,
     evaluate_response_exact,
@@ -627,8 +628,16 @@ fn modal_metrics<const N: usize>(
         dy: dy0 * h,
         ddy: ddy0 * h * h,
     };
-    // The polynomial of the step whose band exit is pending (built at once: the modal weights
-    // of that step are not kept).
+    // The step's polynomial from its start time and modal weights.
+    let build = |t0: f64, wre: &[f64; N], wim: &[f64; N]| {
+        let mut c = [0.0; MAX_COEFFS];
+        for (j, cj) in c[..len].iter_mut().enumerate() {
+            *cj = re_dot(wre, wim, j);
+        }
+        OutputSegment::from_array(t0, h, c, len)
+    };
+    // The start time and weights of the step whose band exit is pending (its polynomial is
+    // built once, after the run).
     let mut kept = None;
     for k in 0..n_steps {
         let (mut nre, mut nim) = ([0.0; N], [0.0; N]);
@@ -644,20 +653,13 @@ fn modal_metrics<const N: usize>(
             });
         }
         let t0 = k as f64 * h;
-        let (cre, cim) = (&wre, &wim);
-        let poly = || {
-            let mut c = [0.0; MAX_COEFFS];
-            for (j, cj) in c[..len].iter_mut().enumerate() {
-                *cj = re_dot(cre, cim, j);
-            }
-            OutputSegment::from_array(t0, h, c, len)
-        };
-        if acc.push_lazy(t0, h, start, end, poly) {
-            kept = Some(poly());
+        if acc.push_lazy(t0, h, start, end, || build(t0, &wre, &wim)) {
+            kept = Some((t0, wre, wim));
         }
         start = end;
         (wre, wim) = (nre, nim);
     }
+    let kept = kept.map(|(t0, wre, wim)| build(t0, &wre, &wim));
     Ok(acc.finish_kept(IntegrationStatus::Completed, kept))
 }
 
