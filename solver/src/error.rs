@@ -182,15 +182,19 @@ pub enum SolverError {
 pub(crate) fn check_matrix_finite<const N: usize>(
     a: &nalgebra::SMatrix<f64, N, N>,
 ) -> Result<(), SolverError> {
-    for col in 0..N {
-        for row in 0..N {
-            let value = a[(row, col)];
-            if !value.is_finite() {
-                return Err(SolverError::NonFiniteStateMatrix { row, col, value });
-            }
-        }
+    check_values_finite(a.as_slice(), N)
+}
+
+/// Checks that every column-major entry of a matrix with `nrows` rows is finite.
+pub(crate) fn check_values_finite(values: &[f64], nrows: usize) -> Result<(), SolverError> {
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(k) => Err(SolverError::NonFiniteStateMatrix {
+            row: k % nrows,
+            col: k / nrows,
+            value: values[k],
+        }),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// Checks that every component of the initial state is finite.

@@ -17,9 +17,9 @@
 //! [`MAX_EXACT_STEPS`] steps means the dynamics are too fast for the window, not that the window
 //! is wrong: [`check_exact_steps`] reports the norm.
 
-use nalgebra::SMatrix;
+use nalgebra::{DMatrix, SMatrix};
 
-use crate::error::{SolverError, check_matrix_finite};
+use crate::error::{SolverError, check_matrix_finite, check_values_finite};
 
 /// Largest accepted magnitude of an entry of the state matrix.
 pub const MAX_ENTRY: f64 = 1e100;
@@ -34,16 +34,26 @@ pub const MAX_EXACT_STEPS: f64 = 1e8;
 /// [`MIN_ENTRY`, `MAX_ENTRY`]. Reports the first offending entry in column-major order.
 pub fn check_matrix_scale<const N: usize>(a: &SMatrix<f64, N, N>) -> Result<(), SolverError> {
     check_matrix_finite(a)?;
-    for col in 0..N {
-        for row in 0..N {
-            let value = a[(row, col)];
-            let m = value.abs();
-            if m > MAX_ENTRY {
-                return Err(SolverError::StateMatrixEntryTooLarge { row, col, value });
-            }
-            if m != 0.0 && m < MIN_ENTRY {
-                return Err(SolverError::StateMatrixEntryTooSmall { row, col, value });
-            }
+    check_scale_column_major(a.as_slice(), N)
+}
+
+/// [`check_matrix_scale`] for a matrix whose size is known at run time (continuation works on
+/// dynamic matrices).
+pub fn check_dmatrix_scale(a: &DMatrix<f64>) -> Result<(), SolverError> {
+    check_values_finite(a.as_slice(), a.nrows())?;
+    check_scale_column_major(a.as_slice(), a.nrows())
+}
+
+/// The scale check on the column-major entries of a matrix with `nrows` rows.
+fn check_scale_column_major(values: &[f64], nrows: usize) -> Result<(), SolverError> {
+    for (k, &value) in values.iter().enumerate() {
+        let (row, col) = (k % nrows, k / nrows);
+        let m = value.abs();
+        if m > MAX_ENTRY {
+            return Err(SolverError::StateMatrixEntryTooLarge { row, col, value });
+        }
+        if m != 0.0 && m < MIN_ENTRY {
+            return Err(SolverError::StateMatrixEntryTooSmall { row, col, value });
         }
     }
     Ok(())

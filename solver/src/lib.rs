@@ -11,6 +11,8 @@
 //! - [`modal`]: the same metrics from the modal sum y(t) = Σ rₖ e^{λₖt} (one eigen-decomposition),
 //!   with a documented fallback to [`linear`] for ill-conditioned eigenvectors;
 //! - [`stability`]: eigenvalues, frequencies, damping ratios, critical speed, stability maps;
+//! - [`continuation`]: pseudo-arclength continuation of equilibria and periodic orbits
+//!   (orthogonal collocation) in one parameter, with Hopf points, l₁, folds, Floquet multipliers;
 //! - [`scan`]: the adaptive stability scan that finds every crossing over a speed range;
 //! - [`guard`]: scale and finiteness checks before matrix work;
 //! - [`error`]: the typed errors.
@@ -43,6 +45,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod continuation;
 mod eigen;
 pub mod error;
 mod expm;
@@ -58,6 +61,7 @@ pub mod poly;
 pub mod scan;
 pub mod stability;
 
+pub use continuation::{ContinuationError, ParamSystem};
 pub use error::SolverError;
 pub use integrate::{
     DenseOutput, Dp5Settings, IntegrationStats, IntegrationStatus, Rk4Settings, Segment,

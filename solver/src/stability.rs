@@ -57,19 +57,31 @@ impl Mode {
 pub fn eigenvalues<const N: usize>(
     a: &SMatrix<f64, N, N>,
 ) -> Result<Vec<Complex<f64>>, SolverError> {
-    crate::guard::check_matrix_scale(a)?;
-    if N == 0 {
+    eigenvalues_dmatrix(&DMatrix::from_column_slice(N, N, a.as_slice()))
+}
+
+/// [`eigenvalues`] of a square matrix whose size is known at run time.
+pub fn eigenvalues_dmatrix(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, SolverError> {
+    let n = a.nrows();
+    if a.ncols() != n {
+        return Err(SolverError::InvalidSetting {
+            name: "matrix columns",
+            value: a.ncols() as f64,
+            reason: "an eigenvalue problem needs a square matrix",
+        });
+    }
+    crate::guard::check_dmatrix_scale(a)?;
+    if n == 0 {
         return Ok(Vec::new());
     }
-    let mut b = *a;
-    nalgebra::linalg::balancing::balance_parlett_reinsch(&mut b);
-    let m = DMatrix::from_column_slice(N, N, b.as_slice());
+    let mut m = a.clone();
+    nalgebra::linalg::balancing::balance_parlett_reinsch(&mut m);
     // 100 QR sweeps per eigenvalue is far beyond what Francis iteration needs (~2–4).
-    let schur = nalgebra::linalg::Schur::try_new(m, f64::EPSILON, 100 * N)
-        .ok_or(SolverError::EigenvalueNoConvergence { dim: N })?;
+    let schur = nalgebra::linalg::Schur::try_new(m, f64::EPSILON, 100 * n)
+        .ok_or(SolverError::EigenvalueNoConvergence { dim: n })?;
     let mut ev: Vec<Complex<f64>> = schur.complex_eigenvalues().iter().copied().collect();
     if ev.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
-        return Err(SolverError::EigenvalueNoConvergence { dim: N });
+        return Err(SolverError::EigenvalueNoConvergence { dim: n });
     }
     ev.sort_by(|x, y| y.re.total_cmp(&x.re).then(y.im.total_cmp(&x.im)));
     Ok(ev)

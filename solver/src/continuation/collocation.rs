@@ -1,0 +1,275 @@
+//! Orthogonal collocation of periodic orbits: the mesh, the Lagrange basis, the residual and
+//! Jacobian of the collocation system, and the monodromy matrix (see the module docs).
+
+use nalgebra::{DMatrix, DVector};
+
+use super::system::ParamSystem;
+
+/// Gauss–Legendre points and weights on [0, 1] by Newton on Pₘ (converges to round-off from
+/// the Chebyshev-like guesses cos(π(k − ¼)/(m + ½)); at most 100 iterations each).
+pub(crate) fn gauss_legendre(m: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut nodes = Vec::with_capacity(m);
+    let mut weights = Vec::with_capacity(m);
+    for k in 1..=m {
+        let mut x = (std::f64::consts::PI * (k as f64 - 0.25) / (m as f64 + 0.5)).cos();
+        let mut dp = 1.0;
+        for _ in 0..100 {
+            // P_m(x) and P_m'(x) by the three-term recurrence.
+            let (mut p0, mut p1) = (1.0, x);
+            for j in 2..=m {
+                let p2 = ((2 * j - 1) as f64 * x * p1 - (j - 1) as f64 * p0) / j as f64;
+                p0 = p1;
+                p1 = p2;
+            }
+            let pm = if m == 0 { 1.0 } else { p1 };
+            let pm1 = if m == 1 { 1.0 } else { p0 };
+            dp = m as f64 * (x * pm - pm1) / (x * x - 1.0);
+            let dx = pm / dp;
+            x -= dx;
+            if dx.abs() < 1e-16 {
+                break;
+            }
+        }
+        nodes.push(0.5 * (1.0 - x));
+        weights.push(1.0 / ((1.0 - x * x) * dp * dp));
+    }
+    // Ascending order on [0, 1]; weights on [−1, 1] are 2/((1 − x²)P′²), halved for [0, 1].
+    (nodes, weights)
+}
+
+/// Values ℓᵢ(σ) of the Lagrange basis on the nodes σᵢ = i/m, i = 0..=m.
+pub(crate) fn lagrange(m: usize, s: f64) -> Vec<f64> {
+    (0..=m)
+        .map(|i| {
+            let si = i as f64 / m as f64;
+            (0..=m)
+                .filter(|&k| k != i)
+                .map(|k| {
+                    let sk = k as f64 / m as f64;
+                    (s - sk) / (si - sk)
+                })
+                .product()
+        })
+        .collect()
+}
+
+/// Derivatives ℓᵢ′(σ).
+pub(crate) fn lagrange_derivative(m: usize, s: f64) -> Vec<f64> {
+    (0..=m)
+        .map(|i| {
+            let si = i as f64 / m as f64;
+            let mut total = 0.0;
+            for l in (0..=m).filter(|&l| l != i) {
+                let mut prod = 1.0 / (si - l as f64 / m as f64);
+                for k in (0..=m).filter(|&k| k != i && k != l) {
+                    let sk = k as f64 / m as f64;
+                    prod *= (s - sk) / (si - sk);
+                }
+                total += prod;
+            }
+            total
+        })
+        .collect()
+}
+
+/// A uniform collocation mesh of `ntst` intervals with `ncol` Gauss points each.
+#[derive(Debug, Clone)]
+pub(crate) struct Scheme {
+    pub ntst: usize,
+    pub ncol: usize,
+    pub n: usize,
+    pub weights: Vec<f64>,
+    /// ℓᵢ(z_k), `basis[k][i]`.
+    pub basis: Vec<Vec<f64>>,
+    /// ℓᵢ′(z_k).
+    pub dbasis: Vec<Vec<f64>>,
+}
+
+impl Scheme {
+    pub fn new(ntst: usize, ncol: usize, n: usize) -> Self {
+        let (z, weights) = gauss_legendre(ncol);
+        let basis = z.iter().map(|&s| lagrange(ncol, s)).collect();
+        let dbasis = z.iter().map(|&s| lagrange_derivative(ncol, s)).collect();
+        Self {
+            ntst,
+            ncol,
+            n,
+            weights,
+            basis,
+            dbasis,
+        }
+    }
+
+    /// Number of distinct nodes (x(1) = x(0) is one node).
+    pub fn nodes(&self) -> usize {
+        self.ntst * self.ncol
+    }
+
+    /// Length of the unknown vector (nodes, T, p).
+    pub fn len(&self) -> usize {
+        self.nodes() * self.n + 2
+    }
+
+    /// Global node of local node i of interval j.
+    pub fn node(&self, j: usize, i: usize) -> usize {
+        (j * self.ncol + i) % self.nodes()
+    }
+
+    /// The state at τ ∈ [0, 1] of the profile `x` (node values).
+    pub fn state_at(&self, x: &[f64], tau: f64) -> Vec<f64> {
+        let n = self.n;
+        let t = tau.rem_euclid(1.0) * self.ntst as f64;
+        let j = (t.floor() as usize).min(self.ntst - 1);
+        let l = lagrange(self.ncol, t - j as f64);
+        let mut out = vec![0.0; n];
+        for (i, li) in l.iter().enumerate() {
+            let g = self.node(j, i);
+            for c in 0..n {
+                out[c] += li * x[g * n + c];
+            }
+        }
+        out
+    }
+
+    /// x′(τ) (per unit τ) at every Gauss point, layout [(j·ncol + k)·n + c].
+    pub fn gauss_derivatives(&self, x: &[f64]) -> Vec<f64> {
+        let (n, m) = (self.n, self.ncol);
+        let h = 1.0 / self.ntst as f64;
+        let mut out = vec![0.0; self.nodes() * n];
+        for j in 0..self.ntst {
+            for k in 0..m {
+                for i in 0..=m {
+                    let g = self.node(j, i);
+                    for c in 0..n {
+                        out[(j * m + k) * n + c] += self.dbasis[k][i] * x[g * n + c] / h;
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// The inner-product weights of the unknowns: 1/nodes on states, 1 on T and p.
+    pub fn inner_weights(&self) -> Vec<f64> {
+        let mut w = vec![1.0 / self.nodes() as f64; self.len()];
+        let l = w.len();
+        w[l - 2] = 1.0;
+        w[l - 1] = 1.0;
+        w
+    }
+
+    /// The residual of the collocation equations, the phase condition against `dref` (from
+    /// [`Scheme::gauss_derivatives`]) and the last row `row·(u − u0) − h`; with `jac`, its
+    /// Jacobian.
+    #[allow(clippy::too_many_arguments)]
+    pub fn residual(
+        &self,
+        sys: &dyn ParamSystem,
+        u: &[f64],
+        dref: &[f64],
+        row: &[f64],
+        u0: &[f64],
+        h: f64,
+        r: &mut DVector<f64>,
+        mut jac: Option<&mut DMatrix<f64>>,
+    ) {
+        let (n, m) = (self.n, self.ncol);
+        let len = self.len();
+        let (it, ip) = (len - 2, len - 1);
+        let (period, p) = (u[it], u[ip]);
+        let hm = 1.0 / self.ntst as f64;
+        if let Some(j) = jac.as_deref_mut() {
+            j.fill(0.0);
+        }
+        let mut xk = vec![0.0; n];
+        let mut f = vec![0.0; n];
+        let mut fp = vec![0.0; n];
+        let mut a = DMatrix::<f64>::zeros(n, n);
+        let mut phase = 0.0;
+        for j in 0..self.ntst {
+            for k in 0..m {
+                let eq = (j * m + k) * n;
+                xk.iter_mut().for_each(|v| *v = 0.0);
+                let mut dx = vec![0.0; n];
+                for i in 0..=m {
+                    let g = self.node(j, i);
+                    for c in 0..n {
+                        xk[c] += self.basis[k][i] * u[g * n + c];
+                        dx[c] += self.dbasis[k][i] * u[g * n + c] / hm;
+                    }
+                }
+                sys.rhs(&xk, p, &mut f);
+                for c in 0..n {
+                    r[eq + c] = dx[c] - period * f[c];
+                    phase += hm * self.weights[k] * xk[c] * dref[eq + c];
+                }
+                if let Some(jm) = jac.as_deref_mut() {
+                    sys.jacobian(&xk, p, &mut a);
+                    sys.dfdp(&xk, p, &mut fp);
+                    for i in 0..=m {
+                        let g = self.node(j, i);
+                        let (b, db) = (self.basis[k][i], self.dbasis[k][i] / hm);
+                        for c in 0..n {
+                            jm[(eq + c, g * n + c)] += db;
+                            for d in 0..n {
+                                jm[(eq + c, g * n + d)] -= period * b * a[(c, d)];
+                            }
+                            jm[(it, g * n + c)] += hm * self.weights[k] * b * dref[eq + c];
+                        }
+                    }
+                    for c in 0..n {
+                        jm[(eq + c, it)] = -f[c];
+                        jm[(eq + c, ip)] = -period * fp[c];
+                    }
+                }
+            }
+        }
+        r[it] = phase;
+        r[ip] = (0..len).map(|q| row[q] * (u[q] - u0[q])).sum::<f64>() - h;
+        if let Some(jm) = jac {
+            for q in 0..len {
+                jm[(ip, q)] = row[q];
+            }
+        }
+    }
+
+    /// The monodromy matrix of the linearised collocation equations (T and p fixed).
+    pub fn monodromy(&self, sys: &dyn ParamSystem, u: &[f64]) -> Option<DMatrix<f64>> {
+        let (n, m) = (self.n, self.ncol);
+        let len = self.len();
+        let (period, p) = (u[len - 2], u[len - 1]);
+        let hm = 1.0 / self.ntst as f64;
+        let mut mono: DMatrix<f64> = DMatrix::identity(n, n);
+        let mut a = DMatrix::<f64>::zeros(n, n);
+        let mut xk = vec![0.0; n];
+        for j in 0..self.ntst {
+            // Rows: m·n equations; columns: local nodes 0..=m.
+            let mut d = DMatrix::<f64>::zeros(m * n, (m + 1) * n);
+            for k in 0..m {
+                xk.iter_mut().for_each(|v| *v = 0.0);
+                for i in 0..=m {
+                    let g = self.node(j, i);
+                    for c in 0..n {
+                        xk[c] += self.basis[k][i] * u[g * n + c];
+                    }
+                }
+                sys.jacobian(&xk, p, &mut a);
+                for i in 0..=m {
+                    let (b, db) = (self.basis[k][i], self.dbasis[k][i] / hm);
+                    for c in 0..n {
+                        d[(k * n + c, i * n + c)] += db;
+                        for e in 0..n {
+                            d[(k * n + c, i * n + e)] -= period * b * a[(c, e)];
+                        }
+                    }
+                }
+            }
+            let e = d.columns(n, m * n).into_owned();
+            let f0 = -d.columns(0, n).into_owned();
+            let y = e.lu().solve(&f0)?;
+            let mj = y.rows((m - 1) * n, n).into_owned();
+            mono = mj * mono;
+        }
+        mono.iter().all(|v: &f64| v.is_finite()).then_some(mono)
+    }
+}
