@@ -200,11 +200,11 @@ fn subcritical_bautin_case_fold_of_cycles_at_minus_a_quarter() {
     }
 }
 
-/// T(μ = 1) of van der Pol's oscillator, to the digits published (e.g. the high-precision
-/// value 6.66328685932313 quoted by Buonomo and by Strogatz's exercise solutions).
-const VDP_PERIOD_MU1: f64 = 6.663286859323130;
-/// max x on the μ = 1 cycle, 2.0086198608748431 (the same high-precision computations).
-const VDP_AMPLITUDE_MU1: f64 = 2.008619860874843;
+/// T(μ = 1) of van der Pol's oscillator x″ − μ(1 − x²)x′ + x = 0: the published
+/// high-precision value 6.66328685932313... (e.g. Buonomo's series, SIAM J. Appl. Math. 1998).
+const VDP_PERIOD_MU1: f64 = 6.663_286_859_323_13;
+/// max x on the μ = 1 cycle: the published high-precision value 2.00861986087484...
+const VDP_AMPLITUDE_MU1: f64 = 2.008_619_860_874_84;
 
 fn vdp_at(mu: f64, intervals: usize) -> CyclePoint {
     let sys = FnSystem::new(2, van_der_pol);
@@ -222,13 +222,15 @@ fn van_der_pol_period_and_amplitude_at_mu_one() {
     let pt = vdp_at(1.0, 40);
     let fine = vdp_at(1.0, 80);
     println!(
-        "vdP mu=1: T = {:.15} (err {:e}), max x = {:.15} (err {:e}), trivial {:e}; doubled mesh dT {:e}",
+        "vdP mu=1: T = {:.15} (err {:e}), max x = {:.15} (err {:e}), trivial {:e}; doubled \
+         mesh: T err {:e}, max x err {:e}",
         pt.period,
         pt.period - VDP_PERIOD_MU1,
         pt.max_abs[0],
         pt.max_abs[0] - VDP_AMPLITUDE_MU1,
         pt.trivial_multiplier_error,
-        fine.period - pt.period
+        fine.period - VDP_PERIOD_MU1,
+        fine.max_abs[0] - VDP_AMPLITUDE_MU1
     );
     // NTST = 40, NCOL = 4: error O(h⁸) in T; 1e-8 leaves a factor ~10 over what was measured.
     assert!((pt.period - VDP_PERIOD_MU1).abs() < 1e-8);

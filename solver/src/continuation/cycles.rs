@@ -582,6 +582,9 @@ fn torus_test(pt: &CyclePoint) -> f64 {
         .unwrap_or(f64::NAN)
 }
 
+/// A scalar test function of a cycle bifurcation.
+type TestFunction = fn(&CyclePoint) -> f64;
+
 fn fold_test(pt: &CyclePoint) -> f64 {
     *pt.tangent.last().expect("tangent has T and p")
 }
@@ -615,7 +618,7 @@ fn run(ctx: &Ctx, start: CyclePoint, range: (f64, f64)) -> Result<CycleBranch, C
             break BranchStatus::ReachedBoundary;
         }
         let k = points.len() - 1;
-        let tests: [(CycleBifurcationKind, bool, fn(&CyclePoint) -> f64); 3] = [
+        let tests: [(CycleBifurcationKind, bool, TestFunction); 3] = [
             (
                 CycleBifurcationKind::FoldOfCycles,
                 fold_test(a) * fold_test(&b) < 0.0,
@@ -660,7 +663,7 @@ fn locate(
     b: &CyclePoint,
     after: usize,
     kind: CycleBifurcationKind,
-    test: fn(&CyclePoint) -> f64,
+    test: TestFunction,
 ) -> CycleBifurcation {
     let bracketed = |e| CycleBifurcation {
         kind,

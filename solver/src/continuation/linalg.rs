@@ -13,14 +13,23 @@ pub(crate) enum NewtonFailure {
     NoConvergence { iterations: usize, correction: f64 },
 }
 
+/// A residual r(z).
+pub(crate) type Residual<'a> = dyn FnMut(&DVector<f64>, &mut DVector<f64>) + 'a;
+
+/// A Jacobian callback (z, r(z), out).
+pub(crate) type JacobianFn<'a> = dyn FnMut(&DVector<f64>, &DVector<f64>, &mut DMatrix<f64>) + 'a;
+
+/// A complex vector.
+pub(crate) type CVector = DVector<Complex<f64>>;
+
 /// Newton's method on r(z) = 0 with the Jacobian from `jacobian`, until
 /// ‖Δz‖∞ ≤ `tol`·(1 + ‖z‖∞), at most `max_iter` iterations. Returns the iterations spent.
 pub(crate) fn newton(
     z: &mut DVector<f64>,
     tol: f64,
     max_iter: usize,
-    residual: &mut dyn FnMut(&DVector<f64>, &mut DVector<f64>),
-    jacobian: &mut dyn FnMut(&DVector<f64>, &DVector<f64>, &mut DMatrix<f64>),
+    residual: &mut Residual,
+    jacobian: &mut JacobianFn,
 ) -> Result<usize, NewtonFailure> {
     let m = z.len();
     let mut r = DVector::zeros(m);
@@ -55,11 +64,7 @@ pub(crate) fn newton(
 
 /// The Jacobian of `residual` at `z` (residual `r0` there) by central differences with step
 /// ε^{1/3}·max(1, |zⱼ|).
-pub(crate) fn fd_jacobian(
-    residual: &mut dyn FnMut(&DVector<f64>, &mut DVector<f64>),
-    z: &DVector<f64>,
-    jac: &mut DMatrix<f64>,
-) {
+pub(crate) fn fd_jacobian(residual: &mut Residual, z: &DVector<f64>, jac: &mut DMatrix<f64>) {
     let m = z.len();
     let mut zs = z.clone();
     let mut rp = DVector::zeros(jac.nrows());
@@ -77,9 +82,7 @@ pub(crate) fn fd_jacobian(
 
 /// The left and right singular vectors (u, v) of the smallest singular value of a complex
 /// square matrix: ‖M v‖ = ‖uᴴ M‖ = σ_min, ‖u‖ = ‖v‖ = 1.
-pub(crate) fn smallest_singular_pair(
-    m: DMatrix<Complex<f64>>,
-) -> Option<(DVector<Complex<f64>>, DVector<Complex<f64>>)> {
+pub(crate) fn smallest_singular_pair(m: DMatrix<Complex<f64>>) -> Option<(CVector, CVector)> {
     let svd = m.try_svd(true, true, f64::EPSILON, 1000)?;
     let (u, vt) = (svd.u?, svd.v_t?);
     let k = svd.singular_values.imin();
