@@ -316,3 +316,91 @@ fn van_der_pol_branch_is_stable_and_mesh_independent() {
         "amplitude converges as h^5: {da1:e} then {da2:e}"
     );
 }
+
+#[test]
+fn torus_point_of_a_cycle_times_a_damped_oscillator_is_at_its_closed_form() {
+    // States (x, y) carry the normal form ṙ = p r − r³, θ̇ = 1 (cycle r = √p, T = 2π); states
+    // (u, v) are a decoupled oscillator with eigenvalues (p − ½) ± i√2. Its Floquet
+    // multipliers on the cycle are e^{((p − ½) ± i√2)2π}: a complex pair through |μ| = 1 at
+    // p = ½ exactly (a torus point), and the radial multiplier e^{−4πp}.
+    let sys = FnSystem::new(4, |x: &[f64], p: f64, out: &mut [f64]| {
+        radial(&x[..2], p, 1.0, -1.0, 0.0, &mut out[..2]);
+        let (a, w) = (p - 0.5, 2f64.sqrt());
+        out[2] = a * x[2] - w * x[3];
+        out[3] = w * x[2] + a * x[3];
+    });
+    let hopf = hopf_of(&sys, -0.5, (-0.5, 0.25));
+    assert!(hopf.param.abs() < 1e-9 && (hopf.omega - 1.0).abs() < 1e-9);
+    let settings = CycleSettings {
+        max_points: 100,
+        ..Default::default()
+    };
+    let branch = cycles_from_hopf(&sys, &hopf, (-0.5, 0.8), &settings).unwrap();
+    assert_eq!(
+        branch.status,
+        BranchStatus::ReachedBoundary,
+        "{:?}",
+        branch.status
+    );
+    let tori: Vec<_> = branch
+        .events
+        .iter()
+        .filter(|e| e.kind == CycleBifurcationKind::Torus)
+        .collect();
+    assert_eq!(tori.len(), 1, "{:?}", branch.events);
+    let t = tori[0];
+    assert!(
+        matches!(t.location, Location::Located { .. }),
+        "{:?}",
+        t.location
+    );
+    println!(
+        "torus at p = {} (error {:e})",
+        t.point.param,
+        t.point.param - 0.5
+    );
+    // The regula-falsi tolerance on the arclength is 1e-10 and |μ| − 1 is linear in p there;
+    // the multipliers are good to ~1e-9 (closed-form test above), so p to 1e-8.
+    assert!((t.point.param - 0.5).abs() < 1e-8);
+    for pt in &branch.points {
+        let want = pt.param < 0.5;
+        if (pt.param - 0.5).abs() > 1e-6 {
+            assert_eq!(pt.stability == CycleStability::Stable, want, "{}", pt.param);
+        }
+    }
+}
+
+#[test]
+fn stable_normal_form_cycles_are_reached_by_dp5() {
+    let f = |x: &[f64], mu: f64, out: &mut [f64]| radial(x, mu, 2.0, -1.0, 0.0, out);
+    let sys = FnSystem::new(2, f);
+    let hopf = hopf_of(&sys, -0.5, (-0.5, 0.5));
+    let settings = CycleSettings {
+        max_step: 0.02,
+        ..Default::default()
+    };
+    let branch = cycles_from_hopf(&sys, &hopf, (-0.5, 0.5), &settings).unwrap();
+    let stable: Vec<_> = branch
+        .points
+        .iter()
+        .filter(|p| p.stability == CycleStability::Stable && p.param > 0.05)
+        .collect();
+    assert!(stable.len() > 5);
+    for pt in stable.iter().step_by(5) {
+        // The contraction per period is e^{−2μT}; 60 periods at μ > 0.05 leave < 1e-8 of the
+        // 1e-3 offset, far below the 1e-4 asked.
+        let m = dp5_max_abs(f, pt, 60.0);
+        assert!(
+            (m[0] - pt.max_abs[0]).abs() < 1e-4,
+            "{} vs {}",
+            m[0],
+            pt.max_abs[0]
+        );
+        assert!(
+            (m[1] - pt.max_abs[1]).abs() < 1e-4,
+            "{} vs {}",
+            m[1],
+            pt.max_abs[1]
+        );
+    }
+}
