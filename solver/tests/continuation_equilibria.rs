@@ -171,3 +171,32 @@ fn bad_input_is_a_typed_error() {
     let e = continue_equilibria(&none, &[0.0], 0.5, (0.0, 1.0), &Default::default()).unwrap_err();
     assert!(e.to_string().contains("parameter 0.5"), "{e}");
 }
+
+#[test]
+fn first_lyapunov_coefficient_with_quadratic_terms_matches_guckenheimer_holmes() {
+    // ẋ = μx − y + x² + xy − x³, ẏ = x + μy + y². For ẋ = −ωy + f, ẏ = ωx + g at μ = 0,
+    // Guckenheimer & Holmes (3.4.11) give the cubic coefficient of ṙ = μr + a r³:
+    // a = (f_xxx + f_xyy + g_xxy + g_yyy)/16
+    //   + (f_xy(f_xx + f_yy) − g_xy(g_xx + g_yy) − f_xx g_xx + f_yy g_yy)/(16ω)
+    //   = −6/16 + (1·2)/16 = −1/4 (ω = 1). In the normalisation ⟨q, q⟩ = 1, l₁ = 2a/ω
+    // (as for the normal form above, where a = l), so l₁ = −1/2. The quadratic terms enter
+    // only through the B(q, A⁻¹B) and B(q̄, (2iω − A)⁻¹B) terms.
+    let sys = FnSystem::new(2, |x: &[f64], mu: f64, out: &mut [f64]| {
+        out[0] = mu * x[0] - x[1] + x[0] * x[0] + x[0] * x[1] - x[0].powi(3);
+        out[1] = x[0] + mu * x[1] + x[1] * x[1];
+    });
+    let branch =
+        continue_equilibria(&sys, &[0.0, 0.0], -0.2, (-0.2, 0.2), &Default::default()).unwrap();
+    let h = only_hopf(&branch.events);
+    println!(
+        "l1 = {} (error estimate {:e})",
+        h.first_lyapunov, h.first_lyapunov_error
+    );
+    // Richardson-extrapolated differences of a cubic: exact to rounding, ~1e-9.
+    assert!(
+        (h.first_lyapunov + 0.5).abs() < 1e-7,
+        "{}",
+        h.first_lyapunov
+    );
+    assert_eq!(h.criticality, Criticality::Supercritical);
+}

@@ -4,7 +4,7 @@
 use nalgebra::{Complex, DMatrix, DVector};
 
 use super::error::{ContinuationError, Stage};
-use super::linalg::{NewtonFailure, fd_jacobian, newton, smallest_singular_pair};
+use super::linalg::{NewtonFailure, complex_null_vector, fd_jacobian, newton};
 use super::system::{
     ParamSystem, SECOND_DERIVATIVE_STEP, THIRD_DERIVATIVE_STEP, second_derivative, third_derivative,
 };
@@ -38,7 +38,8 @@ pub struct HopfPoint {
     pub p: Vec<Complex<f64>>,
     /// The first Lyapunov coefficient l₁ (normalisation of [`HopfPoint::q`], [`HopfPoint::p`]).
     pub first_lyapunov: f64,
-    /// |l₁(h) − l₁(2h)|: the change of l₁ when the difference steps are doubled.
+    /// |l₁(h) − l₁(2h)|/3: the size of the Richardson correction applied to l₁ (a
+    /// conservative estimate of its error).
     pub first_lyapunov_error: f64,
     /// The sign of l₁, when it is resolved.
     pub criticality: Criticality,
@@ -114,7 +115,7 @@ pub fn locate_hopf(
     let a = jacobian_at(sys, x, p);
     let shifted =
         a.map(|v| Complex::new(v, 0.0)) - DMatrix::identity(n, n) * Complex::new(0.0, omega);
-    let (_, q0) = smallest_singular_pair(shifted).ok_or_else(|| fail(p))?;
+    let q0 = complex_null_vector(shifted).ok_or_else(|| fail(p))?;
     let (qa, qb) = (re(q0.as_slice()), im(q0.as_slice()));
     let (aa, bb, ab) = (dot(&qa, &qa), dot(&qb, &qb), dot(&qa, &qb));
     let theta = 0.5 * (-2.0 * ab).atan2(aa - bb);
@@ -215,7 +216,7 @@ pub(crate) fn newton_error(e: NewtonFailure, stage: Stage, param: f64) -> Contin
 }
 
 /// Normalises q and p, computes l₁ (twice, for its error), the criticality and d Re λ/dp.
-fn hopf_data(
+pub(crate) fn hopf_data(
     sys: &dyn ParamSystem,
     x: Vec<f64>,
     param: f64,
@@ -231,9 +232,9 @@ fn hopf_data(
     let a = jacobian_at(sys, &x, param);
     let ac = a.map(|v| Complex::new(v, 0.0));
     let iw = Complex::new(0.0, omega);
-    // Adjoint vector: uᴴ(A − iωI) ≈ 0 gives Aᵀu = −iωu.
-    let (u, _) =
-        smallest_singular_pair(&ac - DMatrix::identity(n, n) * iw).ok_or(singular.clone())?;
+    // Adjoint vector: the null vector of Aᵀ + iωI, so that Aᵀu = −iωu.
+    let u = complex_null_vector(ac.transpose() + DMatrix::identity(n, n) * iw)
+        .ok_or(singular.clone())?;
     let qn = dot_c(&q, &q).re.sqrt();
     let q: Vec<Complex<f64>> = q.iter().map(|z| z / qn).collect();
     let pq = dot_c(u.as_slice(), &q);
@@ -242,12 +243,15 @@ fn hopf_data(
     }
     let p: Vec<Complex<f64>> = u.iter().map(|z| z / pq.conj()).collect();
 
+    // Richardson: l₁(h) = l₁ + c h² + O(h⁴), so (4 l₁(h) − l₁(2h))/3 removes the h² term of
+    // the difference formulas (which dominates for quintic and higher terms of f).
     let l1_h = first_lyapunov(sys, &x, param, omega, &a, &q, &p, 1.0).ok_or(singular.clone())?;
     let l1_2h = first_lyapunov(sys, &x, param, omega, &a, &q, &p, 2.0).ok_or(singular.clone())?;
-    let err = (l1_h - l1_2h).abs();
-    let criticality = if l1_h.abs() <= 10.0 * err || l1_h == 0.0 {
+    let l1 = (4.0 * l1_h - l1_2h) / 3.0;
+    let err = (l1_h - l1_2h).abs() / 3.0;
+    let criticality = if l1.abs() <= 10.0 * err || l1 == 0.0 {
         Criticality::Degenerate
-    } else if l1_h < 0.0 {
+    } else if l1 < 0.0 {
         Criticality::Supercritical
     } else {
         Criticality::Subcritical
@@ -281,7 +285,7 @@ fn hopf_data(
         frequency_hz: omega / (2.0 * std::f64::consts::PI),
         q,
         p,
-        first_lyapunov: l1_h,
+        first_lyapunov: l1,
         first_lyapunov_error: err,
         criticality,
         transversality,

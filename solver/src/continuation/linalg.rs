@@ -80,15 +80,14 @@ pub(crate) fn fd_jacobian(residual: &mut Residual, z: &DVector<f64>, jac: &mut D
     }
 }
 
-/// The left and right singular vectors (u, v) of the smallest singular value of a complex
-/// square matrix: ‖M v‖ = ‖uᴴ M‖ = σ_min, ‖u‖ = ‖v‖ = 1.
-pub(crate) fn smallest_singular_pair(m: DMatrix<Complex<f64>>) -> Option<(CVector, CVector)> {
-    let svd = m.try_svd(true, true, f64::EPSILON, 1000)?;
-    let (u, vt) = (svd.u?, svd.v_t?);
+/// The right singular vector v of the smallest singular value of a complex square matrix:
+/// ‖M v‖ = σ_min, ‖v‖ = 1. (Only Vᴴ of the SVD is used: left vectors are taken as right
+/// vectors of Mᴴ by the caller, which is what was found reliable.)
+pub(crate) fn complex_null_vector(m: DMatrix<Complex<f64>>) -> Option<CVector> {
+    let svd = m.try_svd(false, true, f64::EPSILON, 1000)?;
+    let vt = svd.v_t?;
     let k = svd.singular_values.imin();
-    let left = u.column(k).into_owned();
-    let right = vt.row(k).transpose().map(|c| c.conj());
-    Some((left, right))
+    Some(vt.row(k).transpose().map(|c| c.conj()))
 }
 
 /// The right singular vector of the smallest singular value of a real square matrix.

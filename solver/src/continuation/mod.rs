@@ -40,9 +40,12 @@
 //! In the coordinate z = ⟨p, x − x*⟩ the normal form is ż = (α + iω) z + c₁ z|z|² with
 //! l₁ = Re c₁/ω: l₁ < 0 supercritical (stable cycles), l₁ > 0 subcritical. B and C are mixed
 //! central differences of f on unit directions with steps h₂ = ε^{1/4} ≈ 1.2e-4 and
-//! h₃ = ε^{1/5} ≈ 7.4e-4 (times max(1, ‖x‖)): errors O(h²) + O(ε/h²) ≈ 3e-8 and
-//! O(h²) + O(ε/h³) ≈ 1e-6 relative. l₁ is computed with h and 2h, and |l₁(h) − l₁(2h)| is
-//! reported; |l₁| ≤ 10 times that is [`Criticality::Degenerate`]. The transversality
+//! h₃ = ε^{1/5} ≈ 7.4e-4 (times max(1, ‖x‖)): truncation O(h²), rounding O(ε‖A‖/h) and
+//! O(ε‖A‖/h²) relative (f(x*) = 0, so the values differenced are of size ‖A‖h). l₁ is
+//! computed with h and 2h and Richardson-extrapolated, l₁ = (4 l₁(h) − l₁(2h))/3, which removes
+//! the h² term; |l₁(h) − l₁(2h)|/3 (the correction) is reported as its error, and
+//! |l₁| ≤ 10 times that is [`Criticality::Degenerate`]. The adjoint p is the null vector of
+//! Aᵀ + iωI (a right singular vector, like q). The transversality
 //! d Re λ/dp = Re⟨p, (dA/dp) q⟩ along the branch is reported too.
 //!
 //! ## Periodic orbits ([`continue_cycles`], [`cycles_from_hopf`], [`periodic_orbit`])
@@ -72,12 +75,20 @@
 //! p = p* + Δp, with |z| = amplitude/2 and Δp = −|z|² ω l₁/(d Re λ/dp) from the normal form
 //! (Δp = 0 when l₁ is degenerate); the first point is corrected by pseudo-arclength from the
 //! Hopf point along the secant, so a vertical branch (l₁ = 0) is followed too.
+//!
+//! ## Hopf curves in two parameters ([`continue_hopf_curve`])
+//! The extended system above with q free as well: unknowns z = (x, p, q, ω, v, w), 3n + 3;
+//! the normalisation is qₖᴴq = ‖qₖ‖² against the previous point (two real equations), plus the
+//! pseudo-arclength condition in z. l₁ is computed at every point; a sign change between two
+//! points with resolved criticality is reported as a generalised Hopf (Bautin) point, and
+//! ω → 0 (a Bogdanov–Takens point) ends the curve as failed.
 
 mod collocation;
 mod cycles;
 mod equilibria;
 mod error;
 mod hopf;
+mod hopf_curve;
 mod linalg;
 mod system;
 
@@ -91,4 +102,7 @@ pub use equilibria::{
 };
 pub use error::{ContinuationError, Stage};
 pub use hopf::{Criticality, HopfPoint, HopfSettings, locate_hopf};
+pub use hopf_curve::{
+    BautinPoint, HopfCurve, HopfCurvePoint, HopfCurveSettings, TwoParamSystem, continue_hopf_curve,
+};
 pub use system::{FIRST_DERIVATIVE_STEP, FnSystem, ParamSystem};
