@@ -159,8 +159,7 @@ impl Scheme {
     }
 
     /// The residual of the collocation equations, the phase condition against `dref` (from
-    /// [`Scheme::gauss_derivatives`]) and the last row `row·(u − u0) − h`; with `jac`, its
-    /// Jacobian.
+    /// [`Scheme::gauss_derivatives`]) and the last row `row·(u − u0) − h`.
     #[allow(clippy::too_many_arguments)]
     pub fn residual(
         &self,
@@ -171,103 +170,211 @@ impl Scheme {
         u0: &[f64],
         h: f64,
         r: &mut DVector<f64>,
-        mut jac: Option<&mut DMatrix<f64>>,
     ) {
         let (n, m) = (self.n, self.ncol);
         let len = self.len();
         let (it, ip) = (len - 2, len - 1);
         let (period, p) = (u[it], u[ip]);
         let hm = 1.0 / self.ntst as f64;
-        if let Some(j) = jac.as_deref_mut() {
-            j.fill(0.0);
-        }
         let mut xk = vec![0.0; n];
+        let mut dx = vec![0.0; n];
         let mut f = vec![0.0; n];
-        let mut fp = vec![0.0; n];
-        let mut a = DMatrix::<f64>::zeros(n, n);
         let mut phase = 0.0;
         for j in 0..self.ntst {
             for k in 0..m {
                 let eq = (j * m + k) * n;
-                xk.iter_mut().for_each(|v| *v = 0.0);
-                let mut dx = vec![0.0; n];
-                for i in 0..=m {
-                    let g = self.node(j, i);
-                    for c in 0..n {
-                        xk[c] += self.basis[k][i] * u[g * n + c];
-                        dx[c] += self.dbasis[k][i] * u[g * n + c] / hm;
-                    }
-                }
+                self.at_gauss(u, j, k, &mut xk, &mut dx);
                 sys.rhs(&xk, p, &mut f);
                 for c in 0..n {
                     r[eq + c] = dx[c] - period * f[c];
                     phase += hm * self.weights[k] * xk[c] * dref[eq + c];
                 }
-                if let Some(jm) = jac.as_deref_mut() {
-                    sys.jacobian(&xk, p, &mut a);
-                    sys.dfdp(&xk, p, &mut fp);
-                    for i in 0..=m {
-                        let g = self.node(j, i);
-                        let (b, db) = (self.basis[k][i], self.dbasis[k][i] / hm);
-                        for c in 0..n {
-                            jm[(eq + c, g * n + c)] += db;
-                            for d in 0..n {
-                                jm[(eq + c, g * n + d)] -= period * b * a[(c, d)];
-                            }
-                            jm[(it, g * n + c)] += hm * self.weights[k] * b * dref[eq + c];
-                        }
-                    }
-                    for c in 0..n {
-                        jm[(eq + c, it)] = -f[c];
-                        jm[(eq + c, ip)] = -period * fp[c];
-                    }
-                }
             }
         }
         r[it] = phase;
         r[ip] = (0..len).map(|q| row[q] * (u[q] - u0[q])).sum::<f64>() - h;
-        if let Some(jm) = jac {
-            for q in 0..len {
-                jm[(ip, q)] = row[q];
+    }
+
+    /// x and x′ (per unit τ) at Gauss point k of interval j.
+    fn at_gauss(&self, u: &[f64], j: usize, k: usize, xk: &mut [f64], dx: &mut [f64]) {
+        let (n, m) = (self.n, self.ncol);
+        let hm = 1.0 / self.ntst as f64;
+        xk.iter_mut().for_each(|v| *v = 0.0);
+        dx.iter_mut().for_each(|v| *v = 0.0);
+        for i in 0..=m {
+            let g = self.node(j, i);
+            for c in 0..n {
+                xk[c] += self.basis[k][i] * u[g * n + c];
+                dx[c] += self.dbasis[k][i] * u[g * n + c] / hm;
             }
         }
     }
 
-    /// The monodromy matrix of the linearised collocation equations (T and p fixed).
-    pub fn monodromy(&self, sys: &dyn ParamSystem, u: &[f64]) -> Option<DMatrix<f64>> {
+    /// The Newton matrix of [`Scheme::residual`] at u, condensed interval by interval (the
+    /// interior nodes eliminated). `None` if an interval's block is singular.
+    pub fn linearise(
+        &self,
+        sys: &dyn ParamSystem,
+        u: &[f64],
+        dref: &[f64],
+        row: &[f64],
+    ) -> Option<Linearised> {
         let (n, m) = (self.n, self.ncol);
         let len = self.len();
         let (period, p) = (u[len - 2], u[len - 1]);
         let hm = 1.0 / self.ntst as f64;
-        let mut mono: DMatrix<f64> = DMatrix::identity(n, n);
         let mut a = DMatrix::<f64>::zeros(n, n);
         let mut xk = vec![0.0; n];
+        let mut dx = vec![0.0; n];
+        let mut f = vec![0.0; n];
+        let mut fp = vec![0.0; n];
+        let mut phase_row = vec![0.0; len];
+        let mut blocks = Vec::with_capacity(self.ntst);
         for j in 0..self.ntst {
-            // Rows: m·n equations; columns: local nodes 0..=m.
-            let mut d = DMatrix::<f64>::zeros(m * n, (m + 1) * n);
+            // Rows: the m·n equations; columns: local nodes 0..=m, then T and p.
+            let mut d = DMatrix::<f64>::zeros(m * n, (m + 1) * n + 2);
             for k in 0..m {
-                xk.iter_mut().for_each(|v| *v = 0.0);
+                self.at_gauss(u, j, k, &mut xk, &mut dx);
+                sys.rhs(&xk, p, &mut f);
+                sys.jacobian(&xk, p, &mut a);
+                sys.dfdp(&xk, p, &mut fp);
                 for i in 0..=m {
                     let g = self.node(j, i);
-                    for c in 0..n {
-                        xk[c] += self.basis[k][i] * u[g * n + c];
-                    }
-                }
-                sys.jacobian(&xk, p, &mut a);
-                for i in 0..=m {
                     let (b, db) = (self.basis[k][i], self.dbasis[k][i] / hm);
                     for c in 0..n {
                         d[(k * n + c, i * n + c)] += db;
                         for e in 0..n {
                             d[(k * n + c, i * n + e)] -= period * b * a[(c, e)];
                         }
+                        phase_row[g * n + c] +=
+                            hm * self.weights[k] * b * dref[(j * m + k) * n + c];
                     }
                 }
+                for c in 0..n {
+                    d[(k * n + c, (m + 1) * n)] = -f[c];
+                    d[(k * n + c, (m + 1) * n + 1)] = -period * fp[c];
+                }
             }
-            let e = d.columns(n, m * n).into_owned();
-            let f0 = -d.columns(0, n).into_owned();
-            let y = e.lu().solve(&f0)?;
-            let mj = y.rows((m - 1) * n, n).into_owned();
+            let lu = d.columns(n, m * n).into_owned().lu();
+            let mut rest = DMatrix::<f64>::zeros(m * n, n + 2);
+            rest.columns_mut(0, n).copy_from(&d.columns(0, n));
+            rest.columns_mut(n, 2).copy_from(&d.columns((m + 1) * n, 2));
+            let y = lu.solve(&rest)?;
+            if y.iter().any(|v| !v.is_finite()) {
+                return None;
+            }
+            blocks.push(Block { lu, y });
+        }
+        Some(Linearised {
+            scheme: self.clone(),
+            blocks,
+            rows: [phase_row, row.to_vec()],
+        })
+    }
+}
+
+/// One interval's condensation: E = [D_interior D_end] factored, and
+/// Y = E⁻¹ [D_start d_T d_p].
+#[derive(Debug, Clone)]
+struct Block {
+    lu: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    y: DMatrix<f64>,
+}
+
+/// The Newton matrix of the collocation system in condensed form.
+///
+/// Interval j's equations E [δI_j; δx_{j+1}] + D_start δx_j + d_T δT + d_p δp = r_j give
+/// [δI_j; δx_{j+1}] = E⁻¹ r_j − Y [δx_j; δT; δp]; the last n of these are the condensed
+/// equations in the mesh values, and the first (m − 1)n are substituted into the phase and
+/// arclength rows. The condensed system (NTST·n + 2 unknowns) is solved densely.
+#[derive(Debug, Clone)]
+pub(crate) struct Linearised {
+    scheme: Scheme,
+    blocks: Vec<Block>,
+    rows: [Vec<f64>; 2],
+}
+
+impl Linearised {
+    /// Solves J δ = r for the full unknown vector.
+    pub fn solve(&self, r: &DVector<f64>) -> Option<DVector<f64>> {
+        let s = &self.scheme;
+        let (n, m, ntst) = (s.n, s.ncol, s.ntst);
+        let len = s.len();
+        let nc = ntst * n + 2;
+        let (ct, cp) = (nc - 2, nc - 1);
+        let mut k = DMatrix::<f64>::zeros(nc, nc);
+        let mut rhs = DVector::<f64>::zeros(nc);
+        let mut zs = Vec::with_capacity(ntst);
+        for (j, b) in self.blocks.iter().enumerate() {
+            let rj = r.rows(j * m * n, m * n).into_owned();
+            let z = b.lu.solve(&rj)?;
+            let next = ((j + 1) % ntst) * n;
+            // δx_{j+1} + Y_bot [δx_j; δT; δp] = z_bot.
+            for c in 0..n {
+                let row = j * n + c;
+                let br = (m - 1) * n + c;
+                k[(row, next + c)] += 1.0;
+                for e in 0..n {
+                    k[(row, j * n + e)] += b.y[(br, e)];
+                }
+                k[(row, ct)] += b.y[(br, n)];
+                k[(row, cp)] += b.y[(br, n + 1)];
+                rhs[row] = z[br];
+            }
+            zs.push(z);
+        }
+        for (q, w) in self.rows.iter().enumerate() {
+            let row = ntst * n + q;
+            rhs[row] = r[len - 2 + q];
+            k[(row, ct)] += w[len - 2];
+            k[(row, cp)] += w[len - 1];
+            for (j, b) in self.blocks.iter().enumerate() {
+                // Mesh node j·m.
+                for c in 0..n {
+                    k[(row, j * n + c)] += w[s.node(j, 0) * n + c];
+                }
+                // Interior nodes: δI = z_top − Y_top [δx_j; δT; δp].
+                for li in 0..(m - 1) * n {
+                    let g = s.node(j, 1 + li / n) * n + li % n;
+                    let wi = w[g];
+                    if wi == 0.0 {
+                        continue;
+                    }
+                    rhs[row] -= wi * zs[j][li];
+                    for e in 0..n {
+                        k[(row, j * n + e)] -= wi * b.y[(li, e)];
+                    }
+                    k[(row, ct)] -= wi * b.y[(li, n)];
+                    k[(row, cp)] -= wi * b.y[(li, n + 1)];
+                }
+            }
+        }
+        let dc = k.lu().solve(&rhs)?;
+        let mut out = DVector::<f64>::zeros(len);
+        out[len - 2] = dc[ct];
+        out[len - 1] = dc[cp];
+        for (j, b) in self.blocks.iter().enumerate() {
+            for c in 0..n {
+                out[s.node(j, 0) * n + c] = dc[j * n + c];
+            }
+            for li in 0..(m - 1) * n {
+                let mut v = zs[j][li] - b.y[(li, n)] * dc[ct] - b.y[(li, n + 1)] * dc[cp];
+                for e in 0..n {
+                    v -= b.y[(li, e)] * dc[j * n + e];
+                }
+                out[s.node(j, 1 + li / n) * n + li % n] = v;
+            }
+        }
+        out.iter().all(|v| v.is_finite()).then_some(out)
+    }
+
+    /// The monodromy matrix M = M_{NTST−1} ⋯ M₀ with Mⱼ = −Y_bot[:, ..n] (T and p fixed).
+    pub fn monodromy(&self) -> Option<DMatrix<f64>> {
+        let s = &self.scheme;
+        let (n, m) = (s.n, s.ncol);
+        let mut mono: DMatrix<f64> = DMatrix::identity(n, n);
+        for b in &self.blocks {
+            let mj = -b.y.view(((m - 1) * n, 0), (n, n)).into_owned();
             mono = mj * mono;
         }
         mono.iter().all(|v: &f64| v.is_finite()).then_some(mono)

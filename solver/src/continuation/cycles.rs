@@ -1,13 +1,12 @@
 //! Continuation of periodic orbits by orthogonal collocation, their Floquet multipliers and
 //! bifurcations (see the module docs for the maths).
 
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::{Complex, DVector};
 
-use super::collocation::Scheme;
+use super::collocation::{Linearised, Scheme};
 use super::equilibria::{BranchStatus, Location, at_least, illinois, positive};
 use super::error::{ContinuationError, Stage};
-use super::hopf::{Criticality, HopfPoint, newton_error};
-use super::linalg::newton;
+use super::hopf::{Criticality, HopfPoint};
 use super::system::ParamSystem;
 use crate::error::SolverError;
 use crate::stability::eigenvalues_dmatrix;
@@ -238,7 +237,8 @@ impl Ctx<'_> {
         &u[..u.len() - 2]
     }
 
-    /// Newton on the collocation system with the last row `row·(u − u0) = h`, from `guess`.
+    /// Newton on the collocation system with the last row `row·(u − u0) = h`, from `guess`
+    /// (‖Δ‖∞ ≤ tol·(1 + ‖u‖∞), at most `max_newton_iterations`).
     fn solve(
         &self,
         guess: Vec<f64>,
@@ -248,55 +248,58 @@ impl Ctx<'_> {
         h: f64,
     ) -> Result<(Vec<f64>, usize), ContinuationError> {
         let len = self.scheme.len();
-        let param = guess[len - 1];
-        let mut z = DVector::from_vec(guess);
-        let mut residual = |z: &DVector<f64>, r: &mut DVector<f64>| {
+        let mut u = DVector::from_vec(guess);
+        let mut r = DVector::zeros(len);
+        let mut correction = f64::INFINITY;
+        for it in 1..=self.settings.max_newton_iterations {
+            let param = u[len - 1];
             self.scheme
-                .residual(self.sys, z.as_slice(), dref, row, u0, h, r, None)
-        };
-        let mut jac = |z: &DVector<f64>, _r: &DVector<f64>, m: &mut DMatrix<f64>| {
-            let mut r = DVector::zeros(len);
-            self.scheme
-                .residual(self.sys, z.as_slice(), dref, row, u0, h, &mut r, Some(m))
-        };
-        let it = newton(
-            &mut z,
-            self.settings.newton_tolerance,
-            self.settings.max_newton_iterations,
-            &mut residual,
-            &mut jac,
-        )
-        .map_err(|e| newton_error(e, Stage::Cycle, param))?;
-        if z[len - 2] <= 0.0 {
-            return Err(ContinuationError::NoConvergence {
-                stage: Stage::Cycle,
-                param: z[len - 1],
-                iterations: it,
-                correction: z[len - 2],
-            });
+                .residual(self.sys, u.as_slice(), dref, row, u0, h, &mut r);
+            if r.iter().any(|v| !v.is_finite()) {
+                return Err(ContinuationError::NonFinite {
+                    stage: Stage::Cycle,
+                    param,
+                });
+            }
+            let du = self
+                .scheme
+                .linearise(self.sys, u.as_slice(), dref, row)
+                .and_then(|lin| lin.solve(&r))
+                .ok_or_else(|| err_at(Stage::Cycle, param))?;
+            u -= &du;
+            correction = du.amax();
+            if correction <= self.settings.newton_tolerance * (1.0 + u.amax()) {
+                if u[len - 2] <= 0.0 {
+                    break;
+                }
+                return Ok((u.as_slice().to_vec(), it));
+            }
         }
-        Ok((z.as_slice().to_vec(), it))
+        Err(ContinuationError::NoConvergence {
+            stage: Stage::Cycle,
+            param: u[len - 1],
+            iterations: self.settings.max_newton_iterations,
+            correction,
+        })
     }
 
-    /// The unit tangent at u, oriented along `t_prev`.
+    /// The unit tangent at u, oriented along `t_prev`, and the linearisation there.
     fn tangent(
         &self,
         u: &[f64],
         dref: &[f64],
         t_prev: &[f64],
-    ) -> Result<Vec<f64>, ContinuationError> {
+    ) -> Result<(Vec<f64>, Linearised), ContinuationError> {
         let len = self.scheme.len();
         let row = self.row(t_prev);
-        let mut m = DMatrix::zeros(len, len);
-        let mut r = DVector::zeros(len);
-        self.scheme
-            .residual(self.sys, u, dref, &row, u, 0.0, &mut r, Some(&mut m));
+        let lin = self
+            .scheme
+            .linearise(self.sys, u, dref, &row)
+            .ok_or_else(|| err_at(Stage::Cycle, u[len - 1]))?;
         let mut e = DVector::zeros(len);
         e[len - 1] = 1.0;
-        let t = m
-            .lu()
+        let t = lin
             .solve(&e)
-            .filter(|t| t.iter().all(|v| v.is_finite()))
             .ok_or_else(|| err_at(Stage::Cycle, u[len - 1]))?;
         let norm = t
             .iter()
@@ -304,21 +307,18 @@ impl Ctx<'_> {
             .map(|(a, w)| w * a * a)
             .sum::<f64>()
             .sqrt();
-        Ok(t.iter().map(|a| a / norm).collect())
+        Ok((t.iter().map(|a| a / norm).collect(), lin))
     }
 
     fn point(
         &self,
         u: Vec<f64>,
-        tangent: Vec<f64>,
+        (tangent, lin): (Vec<f64>, Linearised),
         iterations: usize,
     ) -> Result<CyclePoint, ContinuationError> {
         let (n, len) = (self.scheme.n, self.scheme.len());
         let param = u[len - 1];
-        let mono = self
-            .scheme
-            .monodromy(self.sys, &u)
-            .ok_or_else(|| err_at(Stage::Cycle, param))?;
+        let mono = lin.monodromy().ok_or_else(|| err_at(Stage::Cycle, param))?;
         let mut multipliers =
             eigenvalues_dmatrix(&mono).map_err(|source| ContinuationError::Eigenvalues {
                 stage: Stage::Cycle,
