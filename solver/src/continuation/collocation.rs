@@ -328,19 +328,19 @@ impl Linearised {
             rhs[row] = r[len - 2 + q];
             k[(row, ct)] += w[len - 2];
             k[(row, cp)] += w[len - 1];
-            for (j, b) in self.blocks.iter().enumerate() {
+            for (j, (b, z)) in self.blocks.iter().zip(&zs).enumerate() {
                 // Mesh node j·m.
                 for c in 0..n {
                     k[(row, j * n + c)] += w[s.node(j, 0) * n + c];
                 }
                 // Interior nodes: δI = z_top − Y_top [δx_j; δT; δp].
-                for li in 0..(m - 1) * n {
+                for (li, zl) in z.iter().take((m - 1) * n).enumerate() {
                     let g = s.node(j, 1 + li / n) * n + li % n;
                     let wi = w[g];
                     if wi == 0.0 {
                         continue;
                     }
-                    rhs[row] -= wi * zs[j][li];
+                    rhs[row] -= wi * zl;
                     for e in 0..n {
                         k[(row, j * n + e)] -= wi * b.y[(li, e)];
                     }
