@@ -404,3 +404,64 @@ fn stable_normal_form_cycles_are_reached_by_dp5() {
         );
     }
 }
+
+#[test]
+fn period_doubling_of_a_twisted_bundle_is_at_its_closed_form() {
+    // A stable circle r = 1 (θ̇ = 1, T = 2π) in (x, y), and a fibre w = (u, v) that turns at
+    // θ̇/2 with a stretch along the axis at angle θ/2: w′ = ½Jw + a w + b S(θ) w, with
+    // J = [[0, −1], [1, 0]], S(θ) = [[cos θ, sin θ], [sin θ, −cos θ]], a = p − ½, b = 0.3.
+    // In the frame turning by θ/2 the fibre is diag(a + b, a − b); after one period the frame
+    // has turned by π, so the multipliers are −e^{(a ± b)2π}: a real multiplier through −1
+    // (period doubling) at p = ½ − b = 0.2 and at p = ½ + b = 0.8.
+    let b = 0.3;
+    let f = move |x: &[f64], p: f64, out: &mut [f64]| {
+        radial(&x[..2], 1.0, 1.0, -1.0, 0.0, &mut out[..2]);
+        let r = (x[0] * x[0] + x[1] * x[1]).sqrt();
+        let (c, s) = (x[0] / r, x[1] / r);
+        let a = p - 0.5;
+        let (u, v) = (x[2], x[3]);
+        out[2] = -0.5 * v + a * u + b * (c * u + s * v);
+        out[3] = 0.5 * u + a * v + b * (s * u - c * v);
+    };
+    let sys = FnSystem::new(4, f);
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let guess = |tau: f64| vec![(two_pi * tau).cos(), (two_pi * tau).sin(), 0.0, 0.0];
+    let settings = CycleSettings {
+        max_step: 0.05,
+        ..Default::default()
+    };
+    let start = periodic_orbit(&sys, &guess, two_pi, 0.0, &settings).unwrap();
+    let branch = continue_cycles(&sys, &start, (-0.1, 1.0), &settings).unwrap();
+    assert_eq!(
+        branch.status,
+        BranchStatus::ReachedBoundary,
+        "{:?}",
+        branch.status
+    );
+    let pd: Vec<f64> = branch
+        .events
+        .iter()
+        .filter(|e| e.kind == CycleBifurcationKind::PeriodDoubling)
+        .map(|e| {
+            assert!(matches!(e.location, Location::Located { .. }), "{e:?}");
+            e.point.param
+        })
+        .collect();
+    println!("period doubling at {pd:?}");
+    assert_eq!(pd.len(), 2, "{:?}", branch.events);
+    // Multipliers good to ~1e-9 (the closed-form tests above), |μ| − 1 linear in p: 1e-8.
+    assert!(
+        (pd[0] - 0.2).abs() < 1e-8 && (pd[1] - 0.8).abs() < 1e-8,
+        "{pd:?}"
+    );
+    for pt in &branch.points {
+        if (pt.param - 0.2).abs() > 1e-6 {
+            assert_eq!(
+                pt.stability == CycleStability::Stable,
+                pt.param < 0.2,
+                "{}",
+                pt.param
+            );
+        }
+    }
+}
