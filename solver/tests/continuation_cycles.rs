@@ -465,3 +465,30 @@ fn period_doubling_of_a_twisted_bundle_is_at_its_closed_form() {
         }
     }
 }
+
+#[test]
+fn cycle_bad_input_is_a_typed_error_naming_the_point() {
+    let sys = FnSystem::new(2, van_der_pol);
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let guess = |tau: f64| vec![2.0 * (two_pi * tau).cos(), -2.0 * (two_pi * tau).sin()];
+    let bad = CycleSettings {
+        intervals: 1,
+        ..Default::default()
+    };
+    let e = periodic_orbit(&sys, &guess, two_pi, 1.0, &bad).unwrap_err();
+    assert!(e.to_string().contains("intervals"), "{e}");
+    let e = periodic_orbit(&sys, &guess, -1.0, 1.0, &Default::default()).unwrap_err();
+    assert!(e.to_string().contains("period"), "{e}");
+    // A guess of the wrong dimension.
+    let e = periodic_orbit(&sys, &|_| vec![0.0; 3], two_pi, 1.0, &Default::default()).unwrap_err();
+    assert!(e.to_string().contains("3 components"), "{e}");
+    // Van der Pol at μ = 0.25 from a guess offset by 5 from its cycle, with period 1 instead
+    // of ≈ 6.3 and 3 Newton iterations: no convergence, and the error names μ.
+    let one = CycleSettings {
+        max_newton_iterations: 3,
+        ..Default::default()
+    };
+    let far = |tau: f64| vec![(two_pi * tau).cos() + 5.0, 0.3 * (two_pi * tau).sin()];
+    let e = periodic_orbit(&sys, &far, 1.0, 0.25, &one).unwrap_err();
+    assert!(e.to_string().contains("parameter 0.25"), "{e}");
+}

@@ -200,3 +200,19 @@ fn first_lyapunov_coefficient_with_quadratic_terms_matches_guckenheimer_holmes()
     );
     assert_eq!(h.criticality, Criticality::Supercritical);
 }
+
+#[test]
+fn branch_point_of_the_pitchfork_is_located_at_p_zero() {
+    // x' = p x − x³: along x = 0 the bordered determinant det [[p, 0], [0, 1]] = p changes
+    // sign at the pitchfork p = 0 (no fold: ṗ = 1 throughout; no Hopf: the eigenvalue is real).
+    let sys = FnSystem::new(1, |x: &[f64], p: f64, out: &mut [f64]| {
+        out[0] = p * x[0] - x[0].powi(3)
+    });
+    let branch = continue_equilibria(&sys, &[0.0], -1.0, (-1.0, 1.0), &Default::default()).unwrap();
+    assert_eq!(branch.events.len(), 1, "{:?}", branch.events);
+    let e = &branch.events[0];
+    assert_eq!(e.kind, EquilibriumEventKind::BranchPoint);
+    assert!(matches!(e.location, Location::Located { .. }), "{e:?}");
+    // The test function is linear in the arclength, so regula falsi lands on it to rounding.
+    assert!(e.param.abs() < 1e-10 && e.x[0].abs() < 1e-12, "{e:?}");
+}
