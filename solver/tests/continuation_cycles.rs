@@ -279,12 +279,14 @@ fn van_der_pol_branch_is_stable_and_mesh_independent() {
     }
     let (a, b) = (&results[0].1, &results[1].1);
     // The last points differ in p; compare at the coarse branch's last p (μ ≈ 2, where the
-    // cycle is becoming a relaxation oscillation and the uniform mesh is coarsest) by fixed-p
-    // solves on 2 and 4 times the mesh. Collocation at Gauss points converges as h^(2·NCOL) =
-    // h⁸ in T (mesh-point superconvergence) and as h^(NCOL+1) = h⁵ between mesh points, where
-    // the maximum of x lies; so doubling the mesh must shrink the change by about 2⁸ = 256
-    // and 2⁵ = 32. The test asks for > 100 and > 16, and for the changes themselves to be
-    // below 1e-6 and 1e-5 relative (measured: 1.2e-7 in T and 2.0e-6 in max x, 40 -> 80).
+    // cycle is becoming a relaxation oscillation) by fixed-p solves on uniform meshes of 40,
+    // 80 and 160 intervals. Collocation at Gauss points converges as h^(2·NCOL) = h⁸ in T
+    // (mesh-point superconvergence) and as h^(NCOL+1) = h⁵ between mesh points, where the
+    // maximum of x lies; so doubling the mesh must shrink the change by about 2⁸ = 256 and
+    // 2⁵ = 32: the test asks for > 100 and > 16, and for the changes themselves to be below
+    // 1e-6 and 1e-5 relative (measured: 1.2e-7 in T and 2.0e-6 in max x, 40 -> 80). The
+    // branch's own point, on its adapted 40-interval mesh, must be closer to the 160-interval
+    // solution than the uniform 40-interval one is (measured: 12x closer in T).
     let solve = |intervals| {
         let settings = CycleSettings {
             intervals,
@@ -292,21 +294,28 @@ fn van_der_pol_branch_is_stable_and_mesh_independent() {
         };
         periodic_orbit(&sys, &|tau| a.state_at(tau), a.period, a.param, &settings).unwrap()
     };
-    let (m80, m160) = (solve(80), solve(160));
+    let (m40, m80, m160) = (solve(40), solve(80), solve(160));
     let (dt1, dt2) = (
-        (m80.period - a.period).abs(),
+        (m80.period - m40.period).abs(),
         (m160.period - m80.period).abs(),
     );
     let (da1, da2) = (
-        (m80.max_abs[0] - a.max_abs[0]).abs(),
+        (m80.max_abs[0] - m40.max_abs[0]).abs(),
         (m160.max_abs[0] - m80.max_abs[0]).abs(),
     );
+    let adapted = (a.period - m160.period).abs();
     println!(
-        "vdP mu={}: T 40/80/160 = {} {} {} (changes {dt1:e}, {dt2:e}); max x changes {da1:e}, \
-         {da2:e}; the fine branch ends at mu={}",
-        a.param, a.period, m80.period, m160.period, b.param
+        "vdP mu={}: uniform T 40/80/160 = {} {} {} (changes {dt1:e}, {dt2:e}); max x changes \
+         {da1:e}, {da2:e}; adapted-mesh T error vs 160: {adapted:e} (uniform 40: {:e}); the \
+         fine branch ends at mu={}",
+        a.param,
+        m40.period,
+        m80.period,
+        m160.period,
+        (m40.period - m160.period).abs(),
+        b.param
     );
-    assert!(dt1 / a.period < 1e-6 && da1 / a.max_abs[0] < 1e-5);
+    assert!(dt1 / m40.period < 1e-6 && da1 / m40.max_abs[0] < 1e-5);
     assert!(
         dt1 > 100.0 * dt2,
         "period converges as h^8: {dt1:e} then {dt2:e}"
@@ -315,6 +324,7 @@ fn van_der_pol_branch_is_stable_and_mesh_independent() {
         da1 > 16.0 * da2,
         "amplitude converges as h^5: {da1:e} then {da2:e}"
     );
+    assert!(adapted < (m40.period - m160.period).abs());
 }
 
 #[test]

@@ -72,10 +72,13 @@ pub(crate) fn lagrange_derivative(m: usize, s: f64) -> Vec<f64> {
         .collect()
 }
 
-/// A uniform collocation mesh of `ntst` intervals with `ncol` Gauss points each.
+/// A collocation mesh of `ntst` intervals (0 = τ₀ < … < τ_ntst = 1) with `ncol` Gauss points
+/// each.
 #[derive(Debug, Clone)]
 pub(crate) struct Scheme {
     pub ntst: usize,
+    /// The mesh points τ₀ = 0 < … < τ_ntst = 1.
+    pub mesh: Vec<f64>,
     pub ncol: usize,
     pub n: usize,
     pub weights: Vec<f64>,
@@ -86,12 +89,20 @@ pub(crate) struct Scheme {
 }
 
 impl Scheme {
+    /// The uniform mesh.
     pub fn new(ntst: usize, ncol: usize, n: usize) -> Self {
+        let mesh = (0..=ntst).map(|j| j as f64 / ntst as f64).collect();
+        Self::with_mesh(mesh, ncol, n)
+    }
+
+    /// The mesh `mesh` (increasing from 0 to 1).
+    pub fn with_mesh(mesh: Vec<f64>, ncol: usize, n: usize) -> Self {
         let (z, weights) = gauss_legendre(ncol);
         let basis = z.iter().map(|&s| lagrange(ncol, s)).collect();
         let dbasis = z.iter().map(|&s| lagrange_derivative(ncol, s)).collect();
         Self {
-            ntst,
+            ntst: mesh.len() - 1,
+            mesh,
             ncol,
             n,
             weights,
@@ -110,6 +121,93 @@ impl Scheme {
         self.nodes() * self.n + 2
     }
 
+    /// Length of interval j.
+    pub fn h(&self, j: usize) -> f64 {
+        self.mesh[j + 1] - self.mesh[j]
+    }
+
+    /// τ of global node g.
+    pub fn node_time(&self, g: usize) -> f64 {
+        let (j, i) = (g / self.ncol, g % self.ncol);
+        self.mesh[j] + self.h(j) * i as f64 / self.ncol as f64
+    }
+
+    /// The profile `x` (on this mesh) at the nodes of `other`.
+    pub fn interpolate(&self, x: &[f64], other: &Scheme) -> Vec<f64> {
+        (0..other.nodes())
+            .flat_map(|g| self.state_at(x, other.node_time(g)))
+            .collect()
+    }
+
+    /// A mesh of the same size that equidistributes the error monitor of the profile `x`:
+    /// the local error of degree-m collocation is ~ h^{m+1}|x^{(m+1)}|, and x^{(m+1)} is
+    /// estimated from the jumps of the (piecewise constant) m-th derivative between
+    /// neighbouring intervals, as in AUTO; the density ρ = |x^{(m+1)}|^{1/(m+1)} (with a floor
+    /// of 1 % of its mean, so that no interval grows without bound) is then equidistributed.
+    pub fn adapted_mesh(&self, x: &[f64]) -> Vec<f64> {
+        let (n, m, ntst) = (self.n, self.ncol, self.ntst);
+        // m-th derivative on interval j: Σᵢ xᵢ m!/Πₖ≠ᵢ(σᵢ − σₖ) / hⱼᵐ.
+        let fact: f64 = (1..=m).map(|k| k as f64).product();
+        let coef: Vec<f64> = (0..=m)
+            .map(|i| {
+                let si = i as f64 / m as f64;
+                fact / (0..=m)
+                    .filter(|&k| k != i)
+                    .map(|k| si - k as f64 / m as f64)
+                    .product::<f64>()
+            })
+            .collect();
+        let dm: Vec<Vec<f64>> = (0..ntst)
+            .map(|j| {
+                let h = self.h(j).powi(m as i32);
+                (0..n)
+                    .map(|c| {
+                        (0..=m)
+                            .map(|i| coef[i] * x[self.node(j, i) * n + c])
+                            .sum::<f64>()
+                            / h
+                    })
+                    .collect()
+            })
+            .collect();
+        // |x^{(m+1)}| at mesh point j (periodic), then averaged onto intervals.
+        let at_mesh: Vec<f64> = (0..ntst)
+            .map(|j| {
+                let prev = (j + ntst - 1) % ntst;
+                let dist = 0.5 * (self.h(prev) + self.h(j));
+                (0..n)
+                    .map(|c| (dm[j][c] - dm[prev][c]).abs() / dist)
+                    .fold(0.0, f64::max)
+            })
+            .collect();
+        let mut rho: Vec<f64> = (0..ntst)
+            .map(|j| (0.5 * (at_mesh[j] + at_mesh[(j + 1) % ntst])).powf(1.0 / (m as f64 + 1.0)))
+            .collect();
+        let mean = (0..ntst).map(|j| rho[j] * self.h(j)).sum::<f64>();
+        if !(mean.is_finite() && mean > 0.0) {
+            return self.mesh.clone();
+        }
+        rho.iter_mut().for_each(|r| *r = r.max(0.01 * mean));
+        let cumulative: Vec<f64> = std::iter::once(0.0)
+            .chain((0..ntst).scan(0.0, |acc, j| {
+                *acc += rho[j] * self.h(j);
+                Some(*acc)
+            }))
+            .collect();
+        let total = cumulative[ntst];
+        let mut mesh = vec![0.0; ntst + 1];
+        let mut j = 0;
+        for (k, t) in mesh.iter_mut().enumerate().take(ntst).skip(1) {
+            let target = total * k as f64 / ntst as f64;
+            while cumulative[j + 1] < target {
+                j += 1;
+            }
+            *t = self.mesh[j] + (target - cumulative[j]) / (rho[j] * self.h(j)) * self.h(j);
+        }
+        mesh[ntst] = 1.0;
+        mesh
+    }
+
     /// Global node of local node i of interval j.
     pub fn node(&self, j: usize, i: usize) -> usize {
         (j * self.ncol + i) % self.nodes()
@@ -118,9 +216,9 @@ impl Scheme {
     /// The state at τ ∈ [0, 1] of the profile `x` (node values).
     pub fn state_at(&self, x: &[f64], tau: f64) -> Vec<f64> {
         let n = self.n;
-        let t = tau.rem_euclid(1.0) * self.ntst as f64;
-        let j = (t.floor() as usize).min(self.ntst - 1);
-        let l = lagrange(self.ncol, t - j as f64);
+        let tau = tau.rem_euclid(1.0);
+        let j = (self.mesh[1..self.ntst].partition_point(|&t| t <= tau)).min(self.ntst - 1);
+        let l = lagrange(self.ncol, (tau - self.mesh[j]) / self.h(j));
         let mut out = vec![0.0; n];
         for (i, li) in l.iter().enumerate() {
             let g = self.node(j, i);
@@ -134,9 +232,9 @@ impl Scheme {
     /// x′(τ) (per unit τ) at every Gauss point, layout [(j·ncol + k)·n + c].
     pub fn gauss_derivatives(&self, x: &[f64]) -> Vec<f64> {
         let (n, m) = (self.n, self.ncol);
-        let h = 1.0 / self.ntst as f64;
         let mut out = vec![0.0; self.nodes() * n];
         for j in 0..self.ntst {
+            let h = self.h(j);
             for k in 0..m {
                 for i in 0..=m {
                     let g = self.node(j, i);
@@ -175,12 +273,12 @@ impl Scheme {
         let len = self.len();
         let (it, ip) = (len - 2, len - 1);
         let (period, p) = (u[it], u[ip]);
-        let hm = 1.0 / self.ntst as f64;
         let mut xk = vec![0.0; n];
         let mut dx = vec![0.0; n];
         let mut f = vec![0.0; n];
         let mut phase = 0.0;
         for j in 0..self.ntst {
+            let hm = self.h(j);
             for k in 0..m {
                 let eq = (j * m + k) * n;
                 self.at_gauss(u, j, k, &mut xk, &mut dx);
@@ -198,7 +296,7 @@ impl Scheme {
     /// x and x′ (per unit τ) at Gauss point k of interval j.
     fn at_gauss(&self, u: &[f64], j: usize, k: usize, xk: &mut [f64], dx: &mut [f64]) {
         let (n, m) = (self.n, self.ncol);
-        let hm = 1.0 / self.ntst as f64;
+        let hm = self.h(j);
         xk.iter_mut().for_each(|v| *v = 0.0);
         dx.iter_mut().for_each(|v| *v = 0.0);
         for i in 0..=m {
@@ -222,7 +320,6 @@ impl Scheme {
         let (n, m) = (self.n, self.ncol);
         let len = self.len();
         let (period, p) = (u[len - 2], u[len - 1]);
-        let hm = 1.0 / self.ntst as f64;
         let mut a = DMatrix::<f64>::zeros(n, n);
         let mut xk = vec![0.0; n];
         let mut dx = vec![0.0; n];
@@ -231,6 +328,7 @@ impl Scheme {
         let mut phase_row = vec![0.0; len];
         let mut blocks = Vec::with_capacity(self.ntst);
         for j in 0..self.ntst {
+            let hm = self.h(j);
             // Rows: the m·n equations; columns: local nodes 0..=m, then T and p.
             let mut d = DMatrix::<f64>::zeros(m * n, (m + 1) * n + 2);
             for k in 0..m {

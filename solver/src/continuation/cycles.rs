@@ -18,7 +18,7 @@ use crate::stability::eigenvalues_dmatrix;
 /// `min_step` 1e-8, `max_step` 0.2, `max_points` 200, `newton_tolerance` 1e-9,
 /// `max_newton_iterations` 12, `increasing` true, `hopf_amplitude` 0.01,
 /// `trivial_multiplier_tolerance` 1e-6, `amplitude_samples` 32, `locate` true,
-/// `max_locate_iterations` 40.
+/// `max_locate_iterations` 40, `adapt_every` 3 (AUTO's IAD).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CycleSettings {
     /// Mesh intervals NTST (≥ 2).
@@ -49,6 +49,8 @@ pub struct CycleSettings {
     pub locate: bool,
     /// Iteration limit of the location (regula falsi on the step).
     pub max_locate_iterations: usize,
+    /// Adapt the mesh before every `adapt_every`-th step (0: keep the uniform mesh).
+    pub adapt_every: usize,
 }
 
 impl Default for CycleSettings {
@@ -68,6 +70,7 @@ impl Default for CycleSettings {
             amplitude_samples: 32,
             locate: true,
             max_locate_iterations: 40,
+            adapt_every: 3,
         }
     }
 }
@@ -132,11 +135,13 @@ pub struct CyclePoint {
     pub param: f64,
     /// The period T.
     pub period: f64,
-    /// The node values of the collocation polynomial: state c of node g (time τ = g/nodes of
-    /// the period, nodes = NTST·NCOL) at `profile[g·n + c]`.
+    /// The node values of the collocation polynomial: state c of node g at `profile[g·n + c]`;
+    /// node g = j·NCOL + i is at τ = τⱼ + (i/NCOL)(τⱼ₊₁ − τⱼ) of the period ([`CyclePoint::mesh`]).
     pub profile: Vec<f64>,
     /// NTST.
     pub intervals: usize,
+    /// The mesh τ₀ = 0 < … < τ_NTST = 1 (fractions of the period).
+    pub mesh: Vec<f64>,
     /// NCOL.
     pub collocation_points: usize,
     /// max over the orbit of |xᵢ|, per state.
@@ -158,8 +163,15 @@ pub struct CyclePoint {
 impl CyclePoint {
     /// The state at time t = τT of the orbit, τ ∈ [0, 1) (periodic beyond).
     pub fn state_at(&self, tau: f64) -> Vec<f64> {
-        let n = self.max_abs.len();
-        Scheme::new(self.intervals, self.collocation_points, n).state_at(&self.profile, tau)
+        self.scheme().state_at(&self.profile, tau)
+    }
+
+    fn scheme(&self) -> Scheme {
+        Scheme::with_mesh(
+            self.mesh.clone(),
+            self.collocation_points,
+            self.max_abs.len(),
+        )
     }
 
     fn unknowns(&self) -> Vec<f64> {
@@ -382,6 +394,7 @@ impl Ctx<'_> {
             period: u[len - 2],
             profile: profile.to_vec(),
             intervals: self.scheme.ntst,
+            mesh: self.scheme.mesh.clone(),
             collocation_points: self.scheme.ncol,
             max_abs: (0..n).map(|c| lo[c].abs().max(hi[c].abs())).collect(),
             peak_to_peak: (0..n).map(|c| hi[c] - lo[c]).collect(),
@@ -451,7 +464,7 @@ pub fn periodic_orbit(
     let nodes = ctx.scheme.nodes();
     let mut u0 = Vec::with_capacity(len);
     for g in 0..nodes {
-        let x = guess(g as f64 / nodes as f64);
+        let x = guess(ctx.scheme.node_time(g));
         check_dim(sys, "guess", x.len())?;
         u0.extend(x);
     }
@@ -486,7 +499,7 @@ pub fn cycles_from_hopf(
             omega: hopf.omega,
         });
     }
-    let ctx = Ctx::new(sys, settings);
+    let mut ctx = Ctx::new(sys, settings);
     let (n, len, nodes) = (sys.dim(), ctx.scheme.len(), ctx.scheme.nodes());
     let z = 0.5 * settings.hopf_amplitude;
     let dp = match hopf.criticality {
@@ -500,7 +513,7 @@ pub fn cycles_from_hopf(
     let mut guess = Vec::with_capacity(len);
     let mut base = Vec::with_capacity(len);
     for g in 0..nodes {
-        let e = Complex::from_polar(1.0, 2.0 * std::f64::consts::PI * g as f64 / nodes as f64);
+        let e = Complex::from_polar(1.0, 2.0 * std::f64::consts::PI * ctx.scheme.node_time(g));
         for c in 0..n {
             guess.push(hopf.x[c] + 2.0 * z * (hopf.q[c] * e).re);
             base.push(hopf.x[c]);
@@ -522,7 +535,7 @@ pub fn cycles_from_hopf(
     let dref_new = ctx.scheme.gauss_derivatives(ctx.profile_of(&u));
     let t = ctx.tangent(&u, &dref_new, &t0)?;
     let start = ctx.point(u, t, it)?;
-    run(&ctx, start, range)
+    run(&mut ctx, start, range)
 }
 
 /// Continues the branch of periodic orbits through `start` (from [`periodic_orbit`] or a
@@ -546,8 +559,9 @@ pub fn continue_cycles(
         }
         .into());
     }
-    let ctx = Ctx::new(sys, settings);
-    run(&ctx, start.clone(), range)
+    let mut ctx = Ctx::new(sys, settings);
+    ctx.scheme = start.scheme();
+    run(&mut ctx, start.clone(), range)
 }
 
 fn count_flip(pt: &CyclePoint) -> usize {
@@ -589,16 +603,41 @@ fn fold_test(pt: &CyclePoint) -> f64 {
     *pt.tangent.last().expect("tangent has T and p")
 }
 
-fn run(ctx: &Ctx, start: CyclePoint, range: (f64, f64)) -> Result<CycleBranch, ContinuationError> {
-    let s = &ctx.settings;
+/// `a` with its profile and tangent interpolated onto a mesh adapted to its profile.
+fn remeshed(a: &CyclePoint) -> (CyclePoint, Scheme) {
+    let old = a.scheme();
+    let new = Scheme::with_mesh(old.adapted_mesh(&a.profile), old.ncol, old.n);
+    let mut b = a.clone();
+    b.profile = old.interpolate(&a.profile, &new);
+    let len = a.tangent.len();
+    let mut t = old.interpolate(&a.tangent[..len - 2], &new);
+    t.extend_from_slice(&a.tangent[len - 2..]);
+    b.tangent = t;
+    b.mesh = new.mesh.clone();
+    (b, new)
+}
+
+fn run(
+    ctx: &mut Ctx,
+    start: CyclePoint,
+    range: (f64, f64),
+) -> Result<CycleBranch, ContinuationError> {
+    let s = ctx.settings;
     let mut points = vec![start];
     let mut events = Vec::new();
     let mut h = s.initial_step;
+    let mut base = points[0].clone();
     let status = loop {
         if points.len() >= s.max_points {
             break BranchStatus::MaxPoints;
         }
-        let a = points.last().expect("the branch has its first point");
+        if s.adapt_every > 0 && (points.len() - 1) % s.adapt_every == 0 {
+            let last = points.last().expect("the branch has its first point");
+            let (b, scheme) = remeshed(last);
+            base = b;
+            ctx.scheme = scheme;
+        }
+        let a = &base;
         let b = match ctx.step(a, h) {
             Ok(b) => b,
             Err(_) => {
@@ -641,6 +680,7 @@ fn run(ctx: &Ctx, start: CyclePoint, range: (f64, f64)) -> Result<CycleBranch, C
             }
         }
         let it = b.iterations;
+        base = b.clone();
         points.push(b);
         h = if it <= 3 {
             (h * 1.5).min(s.max_step)

@@ -57,7 +57,12 @@
 //! against the previous orbit xₖ (Gauss quadrature, exact for these polynomials), and the
 //! pseudo-arclength condition in the inner product
 //! ⟨u, v⟩ = (1/(NTST·NCOL)) Σ_nodes x·y + T_u T_v + p_u p_v.
-//! The Newton matrix is dense (fine for the small systems of a gear).
+//! Newton's matrix is condensed interval by interval as in AUTO: the interior nodes of each
+//! interval are eliminated with its own m·n × m·n block, leaving NTST·n + 2 unknowns (the
+//! mesh values, T, p), solved densely. Every `adapt_every` steps the mesh is moved to
+//! equidistribute |x^{(m+1)}|^{1/(m+1)} (estimated from the jumps of the piecewise-constant
+//! m-th derivative between intervals), and the last orbit and its tangent are interpolated
+//! onto the new mesh.
 //!
 //! Floquet multipliers: the linearised collocation equations of one interval j relate its
 //! nodes; eliminating the interior nodes gives δx(τⱼ₊₁) = Mⱼ δx(τⱼ), and the monodromy
