@@ -394,71 +394,162 @@ pub(crate) struct Linearised {
 
 impl Linearised {
     /// Solves J δ = r for the full unknown vector.
+    ///
+    /// The condensed equations δx_{j+1} + A_j δx_j + c_j β = z_j (β = (δT, δp), cyclic in j)
+    /// are eliminated left to right: merging the equations that link δx₀ with δx_j and those
+    /// that link δx_j with δx_{j+1} removes δx_j by Gaussian elimination with partial
+    /// pivoting over the 2n stacked rows (AUTO's stable alternative to single shooting, which
+    /// would multiply the A_j out), and the two border rows are reduced alongside. What is
+    /// left is n + 2 equations in (δx₀, β); back-substitution then recovers every δx_j and
+    /// the interior nodes. O(NTST·n³) work.
     pub fn solve(&self, r: &DVector<f64>) -> Option<DVector<f64>> {
         let s = &self.scheme;
         let (n, m, ntst) = (s.n, s.ncol, s.ntst);
         let len = s.len();
-        let nc = ntst * n + 2;
-        let (ct, cp) = (nc - 2, nc - 1);
-        let mut k = DMatrix::<f64>::zeros(nc, nc);
-        let mut rhs = DVector::<f64>::zeros(nc);
+        let nb = ntst * n;
+        let (ct, cp) = (nb, nb + 1);
+        let bot = (m - 1) * n;
+        // z_j = E⁻¹ r_j.
         let mut zs = Vec::with_capacity(ntst);
         for (j, b) in self.blocks.iter().enumerate() {
-            let rj = r.rows(j * m * n, m * n).into_owned();
-            let z = b.lu.solve(&rj)?;
-            let next = ((j + 1) % ntst) * n;
-            // δx_{j+1} + Y_bot [δx_j; δT; δp] = z_bot.
-            for c in 0..n {
-                let row = j * n + c;
-                let br = (m - 1) * n + c;
-                k[(row, next + c)] += 1.0;
-                for e in 0..n {
-                    k[(row, j * n + e)] += b.y[(br, e)];
-                }
-                k[(row, ct)] += b.y[(br, n)];
-                k[(row, cp)] += b.y[(br, n + 1)];
-                rhs[row] = z[br];
-            }
-            zs.push(z);
+            zs.push(b.lu.solve(&r.rows(j * m * n, m * n).into_owned())?);
         }
+        // The border rows over (mesh values, T, p) with the interior nodes substituted.
+        let mut border = DMatrix::<f64>::zeros(2, nb + 3);
         for (q, w) in self.rows.iter().enumerate() {
-            let row = ntst * n + q;
-            rhs[row] = r[len - 2 + q];
-            k[(row, ct)] += w[len - 2];
-            k[(row, cp)] += w[len - 1];
+            border[(q, nb + 2)] = r[len - 2 + q];
+            border[(q, ct)] += w[len - 2];
+            border[(q, cp)] += w[len - 1];
             for (j, (b, z)) in self.blocks.iter().zip(&zs).enumerate() {
-                // Mesh node j·m.
                 for c in 0..n {
-                    k[(row, j * n + c)] += w[s.node(j, 0) * n + c];
+                    border[(q, j * n + c)] += w[s.node(j, 0) * n + c];
                 }
-                // Interior nodes: δI = z_top − Y_top [δx_j; δT; δp].
-                for (li, zl) in z.iter().take((m - 1) * n).enumerate() {
-                    let g = s.node(j, 1 + li / n) * n + li % n;
-                    let wi = w[g];
+                for (li, zl) in z.iter().take(bot).enumerate() {
+                    let wi = w[s.node(j, 1 + li / n) * n + li % n];
                     if wi == 0.0 {
                         continue;
                     }
-                    rhs[row] -= wi * zl;
+                    border[(q, nb + 2)] -= wi * zl;
                     for e in 0..n {
-                        k[(row, j * n + e)] -= wi * b.y[(li, e)];
+                        border[(q, j * n + e)] -= wi * b.y[(li, e)];
                     }
-                    k[(row, ct)] -= wi * b.y[(li, n)];
-                    k[(row, cp)] -= wi * b.y[(li, n + 1)];
+                    border[(q, ct)] -= wi * b.y[(li, n)];
+                    border[(q, cp)] -= wi * b.y[(li, n + 1)];
                 }
             }
         }
-        let dc = k.lu().solve(&rhs)?;
+        // The segment linking δx₀ (columns p) and δx_c (columns q): p δx₀ + q δx_c + cb β = z.
+        let block_a = |j: usize| self.blocks[j].y.view((bot, 0), (n, n)).into_owned();
+        let block_c = |j: usize| self.blocks[j].y.view((bot, n), (n, 2)).into_owned();
+        let block_z = |j: usize| zs[j].rows(bot, n).into_owned();
+        let (mut p, mut q, mut cb, mut z) = (
+            block_a(0),
+            DMatrix::<f64>::identity(n, n),
+            block_c(0),
+            block_z(0),
+        );
+        // Columns of the stacked matrix: δx_j | δx₀ | δx_{j+1} | β | rhs.
+        let width = 3 * n + 3;
+        let mut pivots: Vec<DMatrix<f64>> = Vec::with_capacity(ntst);
+        for j in 1..ntst {
+            let mut w = DMatrix::<f64>::zeros(2 * n, width);
+            w.view_mut((0, 0), (n, n)).copy_from(&q);
+            w.view_mut((0, n), (n, n)).copy_from(&p);
+            w.view_mut((0, 3 * n), (n, 2)).copy_from(&cb);
+            w.view_mut((0, 3 * n + 2), (n, 1)).copy_from(&z);
+            w.view_mut((n, 0), (n, n)).copy_from(&block_a(j));
+            w.view_mut((n, 2 * n), (n, n)).fill_with_identity();
+            w.view_mut((n, 3 * n), (n, 2)).copy_from(&block_c(j));
+            w.view_mut((n, 3 * n + 2), (n, 1)).copy_from(&block_z(j));
+            for k in 0..n {
+                let piv =
+                    (k..2 * n).max_by(|&a, &b| w[(a, k)].abs().total_cmp(&w[(b, k)].abs()))?;
+                if w[(piv, k)] == 0.0 {
+                    return None;
+                }
+                w.swap_rows(k, piv);
+                for row in k + 1..2 * n {
+                    let f = w[(row, k)] / w[(k, k)];
+                    if f != 0.0 {
+                        for col in k..width {
+                            w[(row, col)] -= f * w[(k, col)];
+                        }
+                    }
+                }
+            }
+            // Global columns of the stacked matrix's columns.
+            let next = (j + 1) % ntst;
+            let global = |col: usize| match col / n {
+                0 => j * n + col,
+                1 => col - n,
+                2 => next * n + col - 2 * n,
+                _ => nb + col - 3 * n,
+            };
+            for bq in 0..2 {
+                for k in 0..n {
+                    let f = border[(bq, j * n + k)] / w[(k, k)];
+                    if f != 0.0 {
+                        for col in k..width {
+                            border[(bq, global(col))] -= f * w[(k, col)];
+                        }
+                    }
+                }
+            }
+            p = w.view((n, n), (n, n)).into_owned();
+            q = w.view((n, 2 * n), (n, n)).into_owned();
+            cb = w.view((n, 3 * n), (n, 2)).into_owned();
+            z = w.view((n, 3 * n + 2), (n, 1)).column(0).into_owned();
+            pivots.push(w.rows(0, n).into_owned());
+        }
+        // Close the cycle (δx_c = δx₀) and solve for (δx₀, β) with the border rows.
+        let mut k = DMatrix::<f64>::zeros(n + 2, n + 2);
+        let mut rhs = DVector::<f64>::zeros(n + 2);
+        k.view_mut((0, 0), (n, n)).copy_from(&(&p + &q));
+        k.view_mut((0, n), (n, 2)).copy_from(&cb);
+        rhs.rows_mut(0, n).copy_from(&z);
+        for bq in 0..2 {
+            for c in 0..n {
+                k[(n + bq, c)] = border[(bq, c)];
+            }
+            k[(n + bq, n)] = border[(bq, ct)];
+            k[(n + bq, n + 1)] = border[(bq, cp)];
+            rhs[n + bq] = border[(bq, nb + 2)];
+        }
+        let small = k.lu().solve(&rhs)?;
+        let mut dx = vec![0.0; nb];
+        dx[..n].copy_from_slice(&small.as_slice()[..n]);
+        let (dt, dp) = (small[n], small[n + 1]);
+        // Back-substitution, last merge first.
+        for (idx, w) in pivots.iter().enumerate().rev() {
+            let j = idx + 1;
+            let next = (j + 1) % ntst;
+            let mut b = vec![0.0; n];
+            for (row, bv) in b.iter_mut().enumerate() {
+                let mut v = w[(row, 3 * n + 2)] - w[(row, 3 * n)] * dt - w[(row, 3 * n + 1)] * dp;
+                for c in 0..n {
+                    v -= w[(row, n + c)] * dx[c] + w[(row, 2 * n + c)] * dx[next * n + c];
+                }
+                *bv = v;
+            }
+            for row in (0..n).rev() {
+                let mut v = b[row];
+                for c in row + 1..n {
+                    v -= w[(row, c)] * dx[j * n + c];
+                }
+                dx[j * n + row] = v / w[(row, row)];
+            }
+        }
         let mut out = DVector::<f64>::zeros(len);
-        out[len - 2] = dc[ct];
-        out[len - 1] = dc[cp];
+        out[len - 2] = dt;
+        out[len - 1] = dp;
         for (j, b) in self.blocks.iter().enumerate() {
             for c in 0..n {
-                out[s.node(j, 0) * n + c] = dc[j * n + c];
+                out[s.node(j, 0) * n + c] = dx[j * n + c];
             }
-            for li in 0..(m - 1) * n {
-                let mut v = zs[j][li] - b.y[(li, n)] * dc[ct] - b.y[(li, n + 1)] * dc[cp];
+            for li in 0..bot {
+                let mut v = zs[j][li] - b.y[(li, n)] * dt - b.y[(li, n + 1)] * dp;
                 for e in 0..n {
-                    v -= b.y[(li, e)] * dc[j * n + e];
+                    v -= b.y[(li, e)] * dx[j * n + e];
                 }
                 out[s.node(j, 1 + li / n) * n + li % n] = v;
             }
