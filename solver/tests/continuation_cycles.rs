@@ -501,4 +501,16 @@ fn cycle_bad_input_is_a_typed_error_naming_the_point() {
     let far = |tau: f64| vec![(two_pi * tau).cos() + 5.0, 0.3 * (two_pi * tau).sin()];
     let e = periodic_orbit(&sys, &far, 1.0, 0.25, &one).unwrap_err();
     assert!(e.to_string().contains("parameter 0.25"), "{e}");
+    // No stability verdict when the trivial multiplier is further from 1 than asked (here
+    // an impossible 1e-15 against the ~3e-11 measured).
+    let strict = CycleSettings {
+        trivial_multiplier_tolerance: 1e-15,
+        ..Default::default()
+    };
+    let pt = periodic_orbit(&sys, &guess, two_pi, 1.0, &strict).unwrap();
+    assert!(
+        matches!(pt.stability, CycleStability::Undetermined { trivial_multiplier_error } if trivial_multiplier_error > 1e-15),
+        "{:?}",
+        pt.stability
+    );
 }

@@ -712,11 +712,9 @@ fn locate(
         location: Location::Bracketed(e),
     };
     if !ctx.settings.locate {
-        return bracketed(ContinuationError::NoConvergence {
+        return bracketed(ContinuationError::NotLocated {
             stage: Stage::CycleBifurcation,
             param: b.param,
-            iterations: 0,
-            correction: f64::NAN,
         });
     }
     let (ua, ub) = (a.unknowns(), b.unknowns());
@@ -742,11 +740,10 @@ fn locate(
             location: Location::Located { iterations },
         },
         Err(Some(e)) => bracketed(e),
-        Err(None) => bracketed(ContinuationError::NoConvergence {
+        Err(None) => bracketed(ContinuationError::LocationLimit {
             stage: Stage::CycleBifurcation,
             param: b.param,
             iterations: ctx.settings.max_locate_iterations,
-            correction: f64::NAN,
         }),
     }
 }

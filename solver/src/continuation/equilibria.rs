@@ -131,8 +131,15 @@ pub enum EquilibriumEventKind {
     Fold,
     /// A branch point: the bordered Jacobian is singular.
     BranchPoint,
-    /// A Hopf point: a complex pair crosses the imaginary axis.
+    /// A located Hopf point: a complex pair crosses the imaginary axis.
     Hopf(Box<HopfPoint>),
+    /// The number of unstable complex eigenvalues changed but no Hopf point was located
+    /// (e.g. two real eigenvalues met in the right half-plane); `omega` is the interpolated
+    /// imaginary part of the critical pair.
+    HopfCandidate {
+        /// Interpolated Im λ, rad per unit time.
+        omega: f64,
+    },
 }
 
 /// Whether a detected special point was located.
@@ -540,23 +547,10 @@ fn detect(
                 kind: EquilibriumEventKind::Hopf(Box::new(h)),
             }),
             Err(e) => {
-                // A pair that becomes complex in the right half-plane is no Hopf point; it is
-                // recorded as bracketed so that nothing is lost.
-                let h = HopfPoint {
-                    param: p,
-                    x: x.clone(),
-                    omega,
-                    frequency_hz: omega / (2.0 * std::f64::consts::PI),
-                    q: Vec::new(),
-                    p: Vec::new(),
-                    first_lyapunov: f64::NAN,
-                    first_lyapunov_error: f64::NAN,
-                    criticality: super::hopf::Criticality::Degenerate,
-                    transversality: f64::NAN,
-                    iterations: 0,
-                };
+                // A pair that becomes complex in the right half-plane is no Hopf point; the
+                // candidate is recorded as bracketed so that nothing is lost.
                 events.push(EquilibriumEvent {
-                    kind: EquilibriumEventKind::Hopf(Box::new(h)),
+                    kind: EquilibriumEventKind::HopfCandidate { omega },
                     after,
                     param: p,
                     x,
@@ -568,12 +562,7 @@ fn detect(
 }
 
 fn not_located(stage: Stage, param: f64) -> ContinuationError {
-    ContinuationError::NoConvergence {
-        stage,
-        param,
-        iterations: 0,
-        correction: f64::NAN,
-    }
+    ContinuationError::NotLocated { stage, param }
 }
 
 /// Newton on the fold system in (x, p, v): f = 0, f_x v = 0, c·v = 1 (2n + 1 unknowns).
@@ -641,7 +630,11 @@ fn locate_branch_point(
     )
     .map_err(|e| match e {
         Some(e) => e,
-        None => not_located(Stage::BranchPoint, a.param),
+        None => ContinuationError::LocationLimit {
+            stage: Stage::BranchPoint,
+            param: a.param,
+            iterations: settings.max_locate_iterations,
+        },
     })?;
     let (y, it) = root;
     Ok((y[..n].to_vec(), y[n], it))

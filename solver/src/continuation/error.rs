@@ -114,6 +114,26 @@ pub enum ContinuationError {
         omega: f64,
     },
 
+    /// A detected special point was not located because location is switched off.
+    #[error("{stage} near parameter {param}: detected, not located (location is switched off)")]
+    NotLocated {
+        /// The computation.
+        stage: Stage,
+        /// The parameter value of the bracketing point.
+        param: f64,
+    },
+
+    /// The location of a special point did not converge within its iteration limit.
+    #[error("{stage} near parameter {param}: not located in {iterations} iterations")]
+    LocationLimit {
+        /// The computation.
+        stage: Stage,
+        /// The parameter value of the bracketing point.
+        param: f64,
+        /// The iteration limit.
+        iterations: usize,
+    },
+
     /// The eigenvalues at a point could not be computed.
     #[error("{stage}: eigenvalues at parameter {param}: {source}")]
     Eigenvalues {
