@@ -88,6 +88,43 @@
 //! points with resolved criticality is reported as a generalised Hopf (Bautin) point, and
 //! ω → 0 (a Bogdanov–Takens point) ends the curve as failed.
 
+//! ## Example
+//! The Hopf normal form ẋ = μx − 2y − (x² + y²)x, ẏ = 2x + μy − (x² + y²)y: a supercritical
+//! Hopf point at μ = 0 with ω = 2, and stable cycles of radius √μ and period π.
+//!
+//! ```
+//! use solver::continuation::{
+//!     CycleSettings, CycleStability, Criticality, EquilibriumEventKind, FnSystem,
+//!     continue_equilibria, cycles_from_hopf,
+//! };
+//!
+//! let sys = FnSystem::new(2, |x: &[f64], mu: f64, out: &mut [f64]| {
+//!     let r2 = x[0] * x[0] + x[1] * x[1];
+//!     out[0] = mu * x[0] - 2.0 * x[1] - r2 * x[0];
+//!     out[1] = 2.0 * x[0] + mu * x[1] - r2 * x[1];
+//! });
+//! let branch = continue_equilibria(&sys, &[0.0, 0.0], -0.5, (-0.5, 0.5), &Default::default())?;
+//! let hopf = branch
+//!     .events
+//!     .iter()
+//!     .find_map(|e| match &e.kind {
+//!         EquilibriumEventKind::Hopf(h) => Some(h.as_ref().clone()),
+//!         _ => None,
+//!     })
+//!     .expect("one Hopf point");
+//! assert!(hopf.param.abs() < 1e-9 && (hopf.omega - 2.0).abs() < 1e-9);
+//! assert_eq!(hopf.criticality, Criticality::Supercritical);
+//!
+//! let settings = CycleSettings { max_points: 20, ..Default::default() };
+//! let cycles = cycles_from_hopf(&sys, &hopf, (-0.5, 0.5), &settings)?;
+//! for pt in &cycles.points {
+//!     assert!((pt.max_abs[0] - pt.param.sqrt()).abs() < 1e-7);
+//!     assert!((pt.period - std::f64::consts::PI).abs() < 1e-7);
+//!     assert_eq!(pt.stability, CycleStability::Stable);
+//! }
+//! # Ok::<(), solver::ContinuationError>(())
+//! ```
+
 mod collocation;
 mod cycles;
 mod equilibria;
