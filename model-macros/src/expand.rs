@@ -18,7 +18,7 @@ use std::collections::BTreeMap;
 
 use model_spec::Reduced;
 use model_spec::cse::{Op, Operand, Program};
-use model_spec::expr::{Atom, Coef, Expr, Mono, Sym, Term};
+use model_spec::expr::{Atom, Coef, Expr, Func, Mono, Sym, Term};
 use model_spec::reduce::StateKind;
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
@@ -134,6 +134,7 @@ fn render(
                     let x = operand(x);
                     quote!(#x.sqrt())
                 }
+                Op::Fun(f, xs) => fun_call(*f, &xs.iter().map(operand).collect::<Vec<_>>()),
             };
             let i = slot(k);
             quote!(let #i: f64 = #value;)
@@ -141,6 +142,16 @@ fn render(
         .collect();
     let outputs = prog.outputs.iter().map(operand).collect();
     (lets, outputs)
+}
+
+/// `f(args)` in Rust: an `f64` method where there is one (`x.tanh()`), else model-spec's
+/// runtime function (`sign`, `min`, `max`, `deadzone`: zero sign at zero, NaN kept).
+fn fun_call(f: Func, args: &[TokenStream]) -> TokenStream {
+    let name = format_ident!("{}", f.name());
+    match args {
+        [x] if f.has_method() => quote!(#x.#name()),
+        _ => quote!(::model_spec::runtime::#name(#(#args),*)),
+    }
 }
 
 fn code(e: &Expr, name: &impl Fn(&Sym) -> String) -> TokenStream {
@@ -186,6 +197,9 @@ fn param_only(a: &Atom) -> bool {
         Atom::Sin(x) | Atom::Cos(x) | Atom::Sqrt(x) | Atom::Group(x) => {
             !x.any_sym(&|s| !matches!(s, Sym::Param(_)))
         }
+        Atom::Fun(_, xs) => xs
+            .iter()
+            .all(|x| !x.any_sym(&|s| !matches!(s, Sym::Param(_)))),
     }
 }
 
@@ -257,6 +271,7 @@ fn term_expr(coef: Coef, mono: Mono) -> Expr {
             Atom::Cos(x) => x.cos(),
             Atom::Sqrt(x) => x.sqrt(),
             Atom::Group(x) => x,
+            Atom::Fun(f, xs) => Expr::apply(f, &xs),
         };
         e = e.mul(&base.powi(n));
     }

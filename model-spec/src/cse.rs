@@ -21,7 +21,7 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use crate::expr::{Atom, Coef, Expr, Mono, Sym};
+use crate::expr::{Atom, Coef, Expr, Func, Mono, Sym};
 
 /// An operand: a constant, a symbol, or the result of an earlier operation.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -56,6 +56,8 @@ pub enum Op {
     Cos(Operand),
     /// `√x`.
     Sqrt(Operand),
+    /// Another function of the spec language ([`Atom::Fun`]) of its arguments.
+    Fun(Func, Vec<Operand>),
 }
 
 /// A straight-line program computing several expressions with shared work.
@@ -79,6 +81,7 @@ enum Node {
     Sin(usize),
     Cos(usize),
     Sqrt(usize),
+    Fun(Func, Vec<usize>),
 }
 
 #[derive(Default)]
@@ -190,6 +193,10 @@ impl Dag {
                 let x = self.expr(x);
                 self.intern(Node::Sqrt(x))
             }
+            Atom::Fun(f, xs) => {
+                let xs = xs.iter().map(|x| self.expr(x)).collect();
+                self.intern(Node::Fun(*f, xs))
+            }
         };
         if e == 1 {
             base
@@ -282,6 +289,7 @@ impl Dag {
             Node::Recip(x) | Node::Powi(x, _) | Node::Sin(x) | Node::Cos(x) | Node::Sqrt(x) => {
                 vec![*x]
             }
+            Node::Fun(_, xs) => xs.clone(),
         }
     }
 
@@ -400,6 +408,10 @@ impl Scheduler<'_> {
                 let x = self.emit(*x);
                 self.push(Op::Sqrt(x))
             }
+            Node::Fun(f, xs) => {
+                let xs = xs.iter().map(|x| self.emit(*x)).collect();
+                self.push(Op::Fun(*f, xs))
+            }
         };
         self.done.insert(n, o);
         o
@@ -462,6 +474,10 @@ impl Program {
                 Op::Sin(x) => get(&slots, x).sin(),
                 Op::Cos(x) => get(&slots, x).cos(),
                 Op::Sqrt(x) => get(&slots, x).sqrt(),
+                Op::Fun(f, xs) => f.apply(
+                    get(&slots, &xs[0]),
+                    xs.get(1).map_or(f64::NAN, |y| get(&slots, y)),
+                ),
             };
             slots.push(v);
         }

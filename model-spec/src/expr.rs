@@ -3,14 +3,19 @@
 //! An [`Expr`] is a sum of terms `c · Π aᵢ^eᵢ`: a coefficient `c` (an exact rational where
 //! possible, else a float, see [`Coef`]) times a monomial, a sorted product of atoms with
 //! non-zero integer exponents. Atoms are symbols ([`Sym`]: parameters, generalised coordinates
-//! with their time-derivative order, time), `sin`, `cos` and `sqrt` of an expression, and
-//! *groups*: multi-term sums that can only appear with a negative exponent (denominators).
+//! with their time-derivative order, time), `sin`, `cos` and `sqrt` of an expression, the
+//! other functions of the spec language ([`Atom::Fun`]: `tan atan tanh exp ln abs sign` of one
+//! argument, `min max deadzone` of two), and *groups*: multi-term sums that can only appear
+//! with a negative exponent (denominators).
 //!
 //! Every constructor keeps the form canonical: terms sorted by monomial with like terms
 //! collected and zero terms dropped, products of sums expanded, constants folded, a group's
 //! leading coefficient normalised to one, `sqrt(x)²` reduced to `x`. Two expressions that are
 //! equal as polynomials in their atoms are therefore structurally equal (`==`), so
-//! cancellations (`a − a = 0`) and zero tests are exact.
+//! cancellations (`a − a = 0`) and zero tests are exact. The functions fold constants and
+//! use their symmetries (odd ones take the sign of their argument out, `abs` drops it, `min`
+//! and `max` sort their arguments, `deadzone(x, 0) = x`); derivatives of the nonsmooth ones
+//! follow the kink convention of [`crate::spec_expr`] (the mean of the one-sided values).
 //!
 //! Cost: `add` merges two sorted term lists (linear), `mul` is the product of the term counts;
 //! derivatives touch only terms whose atoms depend on the variable. Nothing is ever expanded
@@ -21,6 +26,8 @@ use std::cmp::Ordering;
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::rc::Rc;
+
+pub use crate::spec_expr::Func;
 
 /// A symbol: the leaves of an expression.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -218,6 +225,9 @@ pub enum Atom {
     Sqrt(Expr),
     /// A multi-term sum with leading coefficient one, used with a negative exponent.
     Group(Expr),
+    /// A function other than `sin`, `cos`, `sqrt` applied to its arguments (as many as its
+    /// [`Func::arity`]); built by [`Expr::apply`] only.
+    Fun(Func, Vec<Expr>),
 }
 
 /// A monomial: atoms sorted in canonical order, each with a non-zero integer exponent.
@@ -607,6 +617,99 @@ impl Expr {
         Expr::atom(Atom::Sqrt(self.clone()))
     }
 
+    /// `f(args)` in canonical form (see the module documentation); `args` must hold
+    /// [`Func::arity`] expressions.
+    pub fn apply(f: Func, args: &[Expr]) -> Expr {
+        assert_eq!(
+            args.len(),
+            f.arity(),
+            "{} takes {} arguments",
+            f.name(),
+            f.arity()
+        );
+        let x = &args[0];
+        match f {
+            Func::Sin => return x.sin(),
+            Func::Cos => return x.cos(),
+            Func::Sqrt => return x.sqrt(),
+            _ => {}
+        }
+        // Constants fold when the value is finite (ln 0 stays symbolic: evaluating it is
+        // the user's mistake to see, not a coefficient to print).
+        if let Some(cs) = args.iter().map(Expr::as_const).collect::<Option<Vec<_>>>() {
+            let v = f.apply(cs[0].to_f64(), cs.get(1).map_or(f64::NAN, |c| c.to_f64()));
+            if v.is_finite() {
+                return Expr::from_f64(v);
+            }
+        }
+        let negative = |e: &Expr| !e.is_zero() && e.0[0].coef.is_negative();
+        let atom = |args: Vec<Expr>| Expr::atom(Atom::Fun(f, args));
+        match f {
+            // Odd functions: f(−x) = −f(x).
+            Func::Tan | Func::Atan | Func::Tanh | Func::Sign if negative(x) => {
+                atom(vec![x.neg()]).neg()
+            }
+            Func::Abs if negative(x) => atom(vec![x.neg()]),
+            Func::Min | Func::Max => {
+                let (a, b) = (&args[0], &args[1]);
+                if a == b {
+                    return a.clone();
+                }
+                atom(if a <= b {
+                    vec![a.clone(), b.clone()]
+                } else {
+                    vec![b.clone(), a.clone()]
+                })
+            }
+            Func::Deadzone if args[1].is_zero() => x.clone(),
+            Func::Deadzone if negative(x) => atom(vec![x.neg(), args[1].clone()]).neg(),
+            _ => atom(args.to_vec()),
+        }
+    }
+
+    /// The derivative of `f(args)` by the chain rule, each argument's derivative given.
+    /// Kinks take the mean of the one-sided derivatives (`sign(0) = 0`).
+    fn apply_derivative(f: Func, args: &[Expr], d: &[Expr]) -> Expr {
+        let (x, dx) = (&args[0], &d[0]);
+        let here = || Expr::apply(f, args);
+        let half = Coef::Rat(1, 2);
+        match f {
+            Func::Sin | Func::Cos | Func::Sqrt => {
+                unreachable!("sin, cos and sqrt have atoms of their own")
+            }
+            // tan′ = 1 + tan², tanh′ = 1 − tanh²: polynomials in the function itself.
+            Func::Tan => dx.mul(&Expr::one().add(&here().powi(2))),
+            Func::Tanh => dx.mul(&Expr::one().sub(&here().powi(2))),
+            Func::Atan => dx.mul(&Expr::one().add(&x.powi(2)).powi(-1)),
+            Func::Exp => dx.mul(&here()),
+            Func::Ln => dx.div(x),
+            Func::Abs => dx.mul(&Expr::apply(Func::Sign, &[x.clone()])),
+            Func::Sign => Expr::zero(),
+            Func::Min | Func::Max => {
+                // min/max(a, b) = (a + b)/2 ∓ |a − b|/2.
+                let (da, db) = (&d[0], &d[1]);
+                let s = Expr::apply(Func::Sign, &[args[0].sub(&args[1])]);
+                let jump = s.mul(&da.sub(db)).scale(half);
+                let mean = da.add(db).scale(half);
+                if f == Func::Min {
+                    mean.sub(&jump)
+                } else {
+                    mean.add(&jump)
+                }
+            }
+            Func::Deadzone => {
+                // Outside the gap (|x| > d) the slope is 1 in x and −sign(x) in d, inside 0.
+                let w = &args[1];
+                let gap = Expr::apply(Func::Abs, &[x.clone()]).sub(w);
+                let outside = Expr::one()
+                    .add(&Expr::apply(Func::Sign, &[gap]))
+                    .scale(half);
+                let sx = Expr::apply(Func::Sign, &[x.clone()]);
+                outside.mul(&dx.sub(&sx.mul(&d[1])))
+            }
+        }
+    }
+
     /// Rebuilds the expression with every symbol `s` for which `f(s)` is `Some` replaced.
     pub fn subst(&self, f: &impl Fn(&Sym) -> Option<Expr>) -> Expr {
         let mut parts = Vec::new();
@@ -621,6 +724,10 @@ impl Expr {
                     Atom::Cos(x) => Some(x.subst(f).cos()),
                     Atom::Sqrt(x) => Some(x.subst(f).sqrt()),
                     Atom::Group(x) => Some(x.subst(f)),
+                    Atom::Fun(g, xs) => {
+                        let xs: Vec<Expr> = xs.iter().map(|x| x.subst(f)).collect();
+                        Some(Expr::apply(*g, &xs))
+                    }
                 };
                 match na {
                     Some(na) => {
@@ -650,6 +757,7 @@ impl Expr {
             t.mono.iter().any(|(a, _)| match a {
                 Atom::Sym(s) => pred(s),
                 Atom::Sin(x) | Atom::Cos(x) | Atom::Sqrt(x) | Atom::Group(x) => x.any_sym(pred),
+                Atom::Fun(_, xs) => xs.iter().any(|x| x.any_sym(pred)),
             })
         })
     }
@@ -668,6 +776,7 @@ impl Expr {
                         out.insert(*s);
                     }
                     Atom::Sin(x) | Atom::Cos(x) | Atom::Sqrt(x) | Atom::Group(x) => x.symbols(out),
+                    Atom::Fun(_, xs) => xs.iter().for_each(|x| x.symbols(out)),
                 }
             }
         }
@@ -691,6 +800,13 @@ impl Expr {
                         .mul(&Expr::atom(a.clone()).powi(-1))
                         .scale(Coef::Rat(1, 2)),
                     Atom::Group(x) => x.derivative(dsym),
+                    Atom::Fun(f, xs) => {
+                        let ds: Vec<Expr> = xs.iter().map(|x| x.derivative(dsym)).collect();
+                        if ds.iter().all(Expr::is_zero) {
+                            continue;
+                        }
+                        Expr::apply_derivative(*f, xs, &ds)
+                    }
                 };
                 if da.is_zero() {
                     continue;
@@ -735,6 +851,9 @@ impl Expr {
                     Atom::Cos(x) => x.eval(val).cos(),
                     Atom::Sqrt(x) => x.eval(val).sqrt(),
                     Atom::Group(x) => x.eval(val),
+                    Atom::Fun(f, xs) => {
+                        f.apply(xs[0].eval(val), xs.get(1).map_or(f64::NAN, |y| y.eval(val)))
+                    }
                 };
                 p *= if *e == 1 { v } else { v.powi(*e) };
             }
@@ -847,6 +966,23 @@ fn write_atom(out: &mut String, a: &Atom, name: &impl Fn(&Sym) -> String, rust: 
         Atom::Group(x) => {
             out.push('(');
             x.write(out, name, rust);
+            out.push(')');
+        }
+        Atom::Fun(f, xs) if rust && xs.len() == 1 && f.has_method() => call(out, f.name(), &xs[0]),
+        Atom::Fun(f, xs) => {
+            // `sign`, `min`, `max`, `deadzone` in Rust: model-spec's runtime functions (zero
+            // sign at zero, NaN kept), by full path as the rest of the generated code.
+            if rust {
+                write!(out, "::model_spec::runtime::{}(", f.name()).unwrap();
+            } else {
+                write!(out, "{}(", f.name()).unwrap();
+            }
+            for (i, x) in xs.iter().enumerate() {
+                if i > 0 {
+                    out.push_str(", ");
+                }
+                x.write(out, name, rust);
+            }
             out.push(')');
         }
     }

@@ -145,7 +145,11 @@ impl Resolver {
                     Func::Sin => x.sin(),
                     Func::Cos => x.cos(),
                     Func::Sqrt => x.sqrt(),
+                    f => Expr::apply(*f, &[x]),
                 }
+            }
+            SpecExpr::Call2(f, a, b) => {
+                Expr::apply(*f, &[self.resolve(a, ctx)?, self.resolve(b, ctx)?])
             }
             SpecExpr::Bin(op, a, b) => {
                 let (a, b) = (self.resolve(a, ctx)?, self.resolve(b, ctx)?);

@@ -22,6 +22,7 @@
 //! springs, dampers and inerters up to a size), [`lagrange`] (names, energies, equations),
 //! [`singular`] (changes of coordinates for singular mass and damping matrices), [`reduce`]
 //! (first-order form), [`sensitivity`] (derivatives of the state matrix by a parameter),
+//! [`jacobian`] (the exact ∂f/∂x and ∂f/∂p of any model, linear or not),
 //! [`cse`] (shared evaluation of many expressions, for code generation), [`runtime`] (types
 //! generated code uses), [`suggest`] (the nearest known names for a mistyped one).
 #![warn(missing_docs)]
@@ -30,6 +31,7 @@ pub mod cse;
 pub mod device;
 pub mod error;
 pub mod expr;
+pub mod jacobian;
 pub mod lagrange;
 pub mod network;
 pub mod origin;

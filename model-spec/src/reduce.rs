@@ -689,7 +689,12 @@ impl Reduced {
         }
     }
 
-    fn env<'a>(&self, vals: &'a [f64], t: f64, x: &'a [f64]) -> impl Fn(&Sym) -> f64 + 'a {
+    pub(crate) fn env<'a>(
+        &self,
+        vals: &'a [f64],
+        t: f64,
+        x: &'a [f64],
+    ) -> impl Fn(&Sym) -> f64 + 'a {
         let idx: Vec<Option<usize>> = (0..self.system.coords.len() * 2)
             .map(|c| self.state_of[c / 2][c % 2])
             .collect();

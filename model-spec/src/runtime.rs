@@ -182,3 +182,57 @@ mod tests {
         ));
     }
 }
+
+/// `sign(x)`: −1, 0 or 1 for x < 0, x = 0, x > 0 (NaN for NaN). Unlike `f64::signum`, zero
+/// maps to zero: that makes `abs′ = sign` the mean of the one-sided derivatives at the kink.
+#[inline]
+pub fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        // ±0 stays ±0, NaN stays NaN.
+        x
+    }
+}
+
+/// `min(a, b)`, NaN if either is NaN (`f64::min` would drop a NaN and hide the fault).
+#[inline]
+pub fn min(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else if a <= b {
+        a
+    } else {
+        b
+    }
+}
+
+/// `max(a, b)`, NaN if either is NaN.
+#[inline]
+pub fn max(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else if a >= b {
+        a
+    } else {
+        b
+    }
+}
+
+/// `deadzone(x, d)`, freeplay of half-width d: 0 for |x| ≤ d, x − d above, x + d below. NaN
+/// for a negative or NaN width, or a NaN x.
+#[inline]
+pub fn deadzone(x: f64, d: f64) -> f64 {
+    if !(d >= 0.0) {
+        f64::NAN
+    } else if x > d {
+        x - d
+    } else if x < -d {
+        x + d
+    } else {
+        // 0 inside the gap; NaN stays NaN.
+        0.0 * x
+    }
+}

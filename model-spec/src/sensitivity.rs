@@ -35,20 +35,7 @@ impl Reduced {
             return None;
         }
         // d(parameter j)/d(p_param) for every parameter, base then derived in order.
-        let mut dparam: Vec<Option<Expr>> = Vec::with_capacity(self.system.params.len());
-        for (j, p) in self.system.params.iter().enumerate() {
-            let d = if j < self.system.n_base {
-                (j == param).then(Expr::one)
-            } else {
-                p.derived.as_ref().map(|e| {
-                    e.derivative(&|s| match s {
-                        Sym::Param(k) => dparam.get(*k as usize).cloned().flatten(),
-                        _ => None,
-                    })
-                })
-            };
-            dparam.push(d.filter(|e| !e.is_zero()));
-        }
+        let dparam = self.param_chain(param);
         let dsym = |s: &Sym| match s {
             Sym::Param(k) => dparam.get(*k as usize).cloned().flatten(),
             _ => None,

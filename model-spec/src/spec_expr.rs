@@ -2,14 +2,30 @@
 //!
 //! Grammar of the text form: `sum := product (('+'|'-') product)*`,
 //! `product := unary (('*'|'/') unary)*`, `unary := '-' unary | power`,
-//! `power := atom ('^' ['-'] int)?`, `atom := number | name | f '(' sum ')' | '(' sum ')'`
-//! with `f` one of `sin cos sqrt dot ddot`.
+//! `power := atom ('^' ['-'] int)?`,
+//! `atom := number | name | f '(' sum (',' sum)* ')' | '(' sum ')'`
+//! with `f` one of `dot ddot` or a [`Func`] (`sin cos sqrt tan atan tanh exp ln abs sign`
+//! of one argument, `min max deadzone` of two).
+//!
+//! The nonsmooth functions and their derivatives (the convention at a kink: the mean of the
+//! two one-sided derivatives, which is what `sign(0) = 0` gives):
+//!
+//! | function | value | derivative |
+//! |---|---|---|
+//! | `abs(x)` | \|x\| | sign(x) ẋ (0 at x = 0) |
+//! | `sign(x)` | −1, 0, 1 for x < 0, = 0, > 0 | 0 (everywhere, the jump at 0 is not a derivative) |
+//! | `min(a, b)` | the smaller | (ȧ + ḃ)/2 − sign(a − b)(ȧ − ḃ)/2 |
+//! | `max(a, b)` | the larger | (ȧ + ḃ)/2 + sign(a − b)(ȧ − ḃ)/2 |
+//! | `deadzone(x, d)`, d ≥ 0 | 0 for \|x\| ≤ d, x − d above, x + d below (freeplay) | (1 + sign(\|x\| − d))/2 · (ẋ − sign(x) ḋ) |
+//!
+//! `deadzone` with a negative width is NaN when evaluated (a literal negative width is a
+//! parse error); `ln` of a non-positive value is NaN or −∞, as in IEEE arithmetic.
 
 use crate::error::SpecError;
 use crate::origin::Origin;
 
 /// A function allowed in expressions.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Func {
     /// `sin`.
     Sin,
@@ -17,6 +33,114 @@ pub enum Func {
     Cos,
     /// `sqrt`.
     Sqrt,
+    /// `tan`.
+    Tan,
+    /// `atan` (the one-argument arctangent, in (−π/2, π/2)).
+    Atan,
+    /// `tanh`.
+    Tanh,
+    /// `exp`.
+    Exp,
+    /// `ln`, the natural logarithm.
+    Ln,
+    /// `abs`.
+    Abs,
+    /// `sign`: −1, 0 or 1 (0 at 0, unlike `f64::signum`).
+    Sign,
+    /// `min(a, b)`.
+    Min,
+    /// `max(a, b)`.
+    Max,
+    /// `deadzone(x, d)`: freeplay of half-width d ≥ 0 (0 inside ±d, x − d above, x + d below).
+    Deadzone,
+}
+
+impl Func {
+    /// Every function, in declaration order.
+    pub const ALL: [Func; 13] = [
+        Func::Sin,
+        Func::Cos,
+        Func::Sqrt,
+        Func::Tan,
+        Func::Atan,
+        Func::Tanh,
+        Func::Exp,
+        Func::Ln,
+        Func::Abs,
+        Func::Sign,
+        Func::Min,
+        Func::Max,
+        Func::Deadzone,
+    ];
+
+    /// Its name in the spec language.
+    pub fn name(self) -> &'static str {
+        match self {
+            Func::Sin => "sin",
+            Func::Cos => "cos",
+            Func::Sqrt => "sqrt",
+            Func::Tan => "tan",
+            Func::Atan => "atan",
+            Func::Tanh => "tanh",
+            Func::Exp => "exp",
+            Func::Ln => "ln",
+            Func::Abs => "abs",
+            Func::Sign => "sign",
+            Func::Min => "min",
+            Func::Max => "max",
+            Func::Deadzone => "deadzone",
+        }
+    }
+
+    /// The function of this name, if there is one.
+    pub fn from_name(name: &str) -> Option<Func> {
+        Func::ALL.into_iter().find(|f| f.name() == name)
+    }
+
+    /// How many arguments it takes (1 or 2).
+    pub fn arity(self) -> usize {
+        match self {
+            Func::Min | Func::Max | Func::Deadzone => 2,
+            _ => 1,
+        }
+    }
+
+    /// Whether Rust's `f64` has a method of this name with this meaning (`x.tan()`); the
+    /// others are functions of [`crate::runtime`].
+    pub fn has_method(self) -> bool {
+        !matches!(self, Func::Sign | Func::Min | Func::Max | Func::Deadzone)
+    }
+
+    /// How it is called, for messages: `tan(x)`, `min(a, b)`, `deadzone(x, d)`.
+    pub fn usage(self) -> String {
+        match self {
+            Func::Deadzone => "deadzone(x, d)".to_string(),
+            f if f.arity() == 2 => format!("{}(a, b)", f.name()),
+            f => format!("{}(x)", f.name()),
+        }
+    }
+
+    /// Its value at `x` (and `y`, the second argument of a two-argument function; ignored
+    /// otherwise). The one numeric definition, used by every evaluator and by generated code
+    /// (through [`crate::runtime`]).
+    pub fn apply(self, x: f64, y: f64) -> f64 {
+        use crate::runtime as rt;
+        match self {
+            Func::Sin => x.sin(),
+            Func::Cos => x.cos(),
+            Func::Sqrt => x.sqrt(),
+            Func::Tan => x.tan(),
+            Func::Atan => x.atan(),
+            Func::Tanh => x.tanh(),
+            Func::Exp => x.exp(),
+            Func::Ln => x.ln(),
+            Func::Abs => x.abs(),
+            Func::Sign => rt::sign(x),
+            Func::Min => rt::min(x, y),
+            Func::Max => rt::max(x, y),
+            Func::Deadzone => rt::deadzone(x, y),
+        }
+    }
 }
 
 /// A binary operator.
@@ -47,8 +171,10 @@ pub enum SpecExpr {
     Bin(BinOp, Box<SpecExpr>, Box<SpecExpr>),
     /// `x ^ n`, integer `n`.
     Pow(Box<SpecExpr>, i32),
-    /// `f(x)`.
+    /// `f(x)`, a one-argument function.
     Call(Func, Box<SpecExpr>),
+    /// `f(a, b)`, a two-argument function (`min`, `max`, `deadzone`).
+    Call2(Func, Box<SpecExpr>, Box<SpecExpr>),
 }
 
 impl SpecExpr {
@@ -85,10 +211,43 @@ impl SpecExpr {
             SpecExpr::Num(_) => {}
             SpecExpr::Name(n, o) | SpecExpr::Deriv(n, _, o) => f(n, *o),
             SpecExpr::Neg(x) | SpecExpr::Pow(x, _) | SpecExpr::Call(_, x) => x.names(f),
-            SpecExpr::Bin(_, a, b) => {
+            SpecExpr::Bin(_, a, b) | SpecExpr::Call2(_, a, b) => {
                 a.names(f);
                 b.names(f);
             }
+        }
+    }
+
+    /// Its value with names looked up by `value`: NaN where a name is unknown or the
+    /// expression uses a time derivative (for parameter-only expressions such as a device's
+    /// coefficients).
+    pub fn eval(&self, value: &dyn Fn(&str) -> Option<f64>) -> f64 {
+        match self {
+            SpecExpr::Num(x) => *x,
+            SpecExpr::Name(n, _) => value(n).unwrap_or(f64::NAN),
+            SpecExpr::Deriv(..) => f64::NAN,
+            SpecExpr::Neg(a) => -a.eval(value),
+            SpecExpr::Bin(op, a, b) => {
+                let (a, b) = (a.eval(value), b.eval(value));
+                match op {
+                    BinOp::Add => a + b,
+                    BinOp::Sub => a - b,
+                    BinOp::Mul => a * b,
+                    BinOp::Div => a / b,
+                }
+            }
+            SpecExpr::Pow(a, n) => a.eval(value).powi(*n),
+            SpecExpr::Call(f, a) => f.apply(a.eval(value), f64::NAN),
+            SpecExpr::Call2(f, a, b) => f.apply(a.eval(value), b.eval(value)),
+        }
+    }
+
+    /// The value of a literal number, possibly negated (`-0.1`), if this is one.
+    pub fn literal(&self) -> Option<f64> {
+        match self {
+            SpecExpr::Num(x) => Some(*x),
+            SpecExpr::Neg(x) => x.literal().map(|v| -v),
+            _ => None,
         }
     }
 
@@ -206,31 +365,69 @@ impl TextParser<'_> {
                 let name = &self.text[start..self.i];
                 if self.peek() == Some(b'(') {
                     self.i += 1;
-                    let arg = self.sum()?;
+                    let mut args = vec![self.sum()?];
+                    while self.peek() == Some(b',') {
+                        self.i += 1;
+                        args.push(self.sum()?);
+                    }
                     if self.peek() != Some(b')') {
-                        return Err(self.err("expected `)`"));
+                        return Err(self.err("expected `,` or `)`"));
                     }
                     self.i += 1;
-                    let f = match name {
-                        "sin" => Func::Sin,
-                        "cos" => Func::Cos,
-                        "sqrt" => Func::Sqrt,
-                        "dot" | "ddot" => {
-                            let order = if name == "dot" { 1 } else { 2 };
-                            return match arg {
-                                SpecExpr::Name(n, o) => Ok(SpecExpr::Deriv(n, order, o)),
-                                _ => Err(self.err("dot/ddot take a coordinate name")),
-                            };
-                        }
-                        _ => return Err(self.err("unknown function")),
+                    if name == "dot" || name == "ddot" {
+                        let order = if name == "dot" { 1 } else { 2 };
+                        return match (args.pop(), args.is_empty()) {
+                            (Some(SpecExpr::Name(n, o)), true) => Ok(SpecExpr::Deriv(n, order, o)),
+                            _ => Err(self.err("dot/ddot take a coordinate name")),
+                        };
+                    }
+                    let Some(f) = Func::from_name(name) else {
+                        return Err(self.err(&format!("unknown function `{name}`")));
                     };
-                    return Ok(SpecExpr::Call(f, Box::new(arg)));
+                    return call(f, args).map_err(|m| self.err(&m));
                 }
                 Ok(SpecExpr::Name(name.to_string(), self.origin))
             }
             _ => Err(self.err("expected a number, a name or `(`")),
         }
     }
+}
+
+/// The call `f(args)`, or why it is wrong: the wrong number of arguments, or a literal
+/// negative `deadzone` width. Both parsers (this one and model-syntax's) build calls here.
+pub fn call(f: Func, mut args: Vec<SpecExpr>) -> Result<SpecExpr, String> {
+    if args.len() != f.arity() {
+        return Err(wrong_arity(f, args.len()));
+    }
+    if f == Func::Deadzone
+        && let Some(w) = args[1].literal()
+        && w < 0.0
+    {
+        return Err(negative_width(w));
+    }
+    Ok(if f.arity() == 1 {
+        SpecExpr::Call(f, Box::new(args.pop().expect("one argument")))
+    } else {
+        let b = args.pop().expect("two arguments");
+        let a = args.pop().expect("two arguments");
+        SpecExpr::Call2(f, Box::new(a), Box::new(b))
+    })
+}
+
+/// The message for a call with `got` arguments.
+pub fn wrong_arity(f: Func, got: usize) -> String {
+    let n = f.arity();
+    format!(
+        "`{}` takes {n} argument{} (`{}`), got {got}",
+        f.name(),
+        if n == 1 { "" } else { "s" },
+        f.usage()
+    )
+}
+
+/// The message for a literal negative `deadzone` width.
+pub fn negative_width(w: f64) -> String {
+    format!("the width of `deadzone(x, d)` must not be negative, got {w}")
 }
 
 /// Shorthand for run-time builders: parses `text` (panics on a syntax error, so use it only

@@ -331,7 +331,8 @@ fn parse_param(input: ParseStream, cx: &mut Cx, spec: &mut Spec) -> syn::Result<
 
 /// `sum := product (('+'|'-') product)*`, `product := unary (('*'|'/') unary)*`,
 /// `unary := '-' unary | power`, `power := atom ('^' ['-'] int)?`,
-/// `atom := number | name | f '(' sum ')' | '(' sum ')'`.
+/// `atom := number | name | f '(' sum (',' sum)* ')' | '(' sum ')'` (`f` a
+/// [`Func`](model_spec::spec::Func) with its number of arguments, or `dot`/`ddot` of a name).
 fn parse_expr(input: ParseStream, cx: &mut Cx) -> syn::Result<SpecExpr> {
     let mut e = parse_product(input, cx)?;
     loop {
@@ -403,20 +404,30 @@ fn parse_atom(input: ParseStream, cx: &mut Cx) -> syn::Result<SpecExpr> {
     if input.peek(Ident) {
         let name: Ident = input.parse()?;
         let s = name.to_string();
-        let func = match s.as_str() {
-            "sin" => Some(Func::Sin),
-            "cos" => Some(Func::Cos),
-            "sqrt" => Some(Func::Sqrt),
-            _ => None,
-        };
+        let func = Func::from_name(&s);
         let is_call = input.peek(syn::token::Paren);
-        if is_call && (func.is_some() || s == "dot" || s == "ddot") {
+        if is_call && let Some(f) = func {
+            return parse_call(input, cx, f, &name);
+        }
+        if is_call && func.is_none() && s != "dot" && s != "ddot" {
+            let known = Func::ALL.iter().map(|f| f.name()).chain(["dot", "ddot"]);
+            let near = model_spec::suggest::suggest(&s, known.clone());
+            let hint = if near.is_empty() {
+                format!(
+                    "; the functions are {}",
+                    known.collect::<Vec<_>>().join(", ")
+                )
+            } else {
+                model_spec::suggest::did_you_mean(&near)
+            };
+            return Err(syn::Error::new(
+                name.span(),
+                format!("unknown function `{s}`{hint}"),
+            ));
+        }
+        if is_call && (s == "dot" || s == "ddot") {
             let content;
             parenthesized!(content in input);
-            if let Some(f) = func {
-                let arg = parse_expr(&content, cx)?;
-                return Ok(SpecExpr::Call(f, Box::new(arg)));
-            }
             let q: Ident = content.parse()?;
             let order = if s == "dot" { 1 } else { 2 };
             return Ok(SpecExpr::Deriv(q.to_string(), order, cx.origin(q.span())));
@@ -424,6 +435,28 @@ fn parse_atom(input: ParseStream, cx: &mut Cx) -> syn::Result<SpecExpr> {
         return Ok(SpecExpr::Name(s, cx.origin(name.span())));
     }
     Err(input.error("expected a number, a name or `(`"))
+}
+
+/// `f(a, b, ..)` after the name `f`: its arguments, checked for number (an error at the
+/// name) and, for `deadzone`, a literal negative width (an error at the width).
+fn parse_call(input: ParseStream, cx: &mut Cx, f: Func, name: &Ident) -> syn::Result<SpecExpr> {
+    let content;
+    parenthesized!(content in input);
+    let mut args = Vec::new();
+    let mut spans = Vec::new();
+    while !content.is_empty() {
+        spans.push(content.span());
+        args.push(parse_expr(&content, cx)?);
+        if content.is_empty() {
+            break;
+        }
+        content.parse::<Token![,]>()?;
+    }
+    if args.len() != f.arity() {
+        let msg = model_spec::spec_expr::wrong_arity(f, args.len());
+        return Err(syn::Error::new(name.span(), msg));
+    }
+    model_spec::spec_expr::call(f, args).map_err(|m| syn::Error::new(spans[1], m))
 }
 
 fn parse_element(input: ParseStream, cx: &mut Cx) -> syn::Result<Element> {

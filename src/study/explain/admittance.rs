@@ -1,36 +1,13 @@
 //! The admittance Y(jω) of a device network (see the module docs of [`super`]).
 
 use model_spec::network::Device;
-use model_spec::spec::{BinOp, Func, SpecExpr};
+use model_spec::spec::SpecExpr;
 use nalgebra::Complex;
 
 /// The value of a device element's expression, its names looked up by `value`; NaN where a
 /// name is unknown or the expression uses a time derivative.
 pub fn eval(e: &SpecExpr, value: &dyn Fn(&str) -> Option<f64>) -> f64 {
-    match e {
-        SpecExpr::Num(x) => *x,
-        SpecExpr::Name(n, _) => value(n).unwrap_or(f64::NAN),
-        SpecExpr::Deriv(..) => f64::NAN,
-        SpecExpr::Neg(a) => -eval(a, value),
-        SpecExpr::Bin(op, a, b) => {
-            let (a, b) = (eval(a, value), eval(b, value));
-            match op {
-                BinOp::Add => a + b,
-                BinOp::Sub => a - b,
-                BinOp::Mul => a * b,
-                BinOp::Div => a / b,
-            }
-        }
-        SpecExpr::Pow(a, n) => eval(a, value).powi(*n),
-        SpecExpr::Call(f, a) => {
-            let a = eval(a, value);
-            match f {
-                Func::Sin => a.sin(),
-                Func::Cos => a.cos(),
-                Func::Sqrt => a.sqrt(),
-            }
-        }
-    }
+    e.eval(value)
 }
 
 /// Y(jω) (N m s/rad) of `device` at angular frequency `omega` (rad/s) with its parameters
