@@ -19,6 +19,7 @@ use std::collections::BTreeMap;
 use model_spec::Reduced;
 use model_spec::cse::{Op, Operand, Program};
 use model_spec::expr::{Atom, Coef, Expr, Func, Mono, Sym, Term};
+use model_spec::jacobian::RateDerivative;
 use model_spec::reduce::StateKind;
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
@@ -578,43 +579,19 @@ pub fn expand(model: &Model, red: &Reduced) -> TokenStream {
             }
         }
         rhs_body = quote!(#(#stmts)*);
-        jacobian_body = if red.numeric.is_empty() {
-            let mut entries = Vec::new();
-            for (i, r) in red.rates.iter().enumerate() {
-                let Some(e) = r else { continue };
-                for j in 0..n {
-                    let d = e.diff(red.state_sym(j));
-                    if !d.is_zero() {
-                        let c = code(&d, &|s| names.runtime(s));
-                        entries.push(quote!(jac[(#i, #j)] = #c;));
-                    }
-                }
+        // The exact ∂f/∂x and ∂f/∂p, each one straight-line program (model_spec::jacobian).
+        jacobian_body = rate_derivative_body(red, &red.state_jacobian(), n, &names);
+        let nb = sys.n_base;
+        let dp = rate_derivative_body(red, &red.param_jacobian(), nb, &names);
+        linear_items = quote!(
+            /// The exact parameter Jacobian ∂f/∂p at (t, x): one column per base parameter,
+            /// in the order of the parameter struct's `PARAM_NAMES` (derived parameters
+            /// followed through their definitions).
+            #[allow(non_snake_case, unused_variables, unused_parens, unused_mut, clippy::all)]
+            pub fn param_jacobian(&self, t: f64, x: &::nalgebra::SVector<f64, #n>) -> ::nalgebra::SMatrix<f64, #n, #nb> {
+                #dp
             }
-            quote!(
-                let _ = (t, x);
-                let mut jac = ::nalgebra::SMatrix::<f64, #n, #n>::zeros();
-                #(#entries)*
-                jac
-            )
-        } else {
-            // Rates from numeric solves: central differences (as the trait's default).
-            quote!(
-                let mut jac = ::nalgebra::SMatrix::<f64, #n, #n>::zeros();
-                let mut xp = *x;
-                let mut fp = ::nalgebra::SVector::<f64, #n>::zeros();
-                let mut fm = ::nalgebra::SVector::<f64, #n>::zeros();
-                for j in 0..#n {
-                    let h = f64::EPSILON.sqrt() * x[j].abs().max(1.0);
-                    xp[j] = x[j] + h;
-                    self.rhs(t, &xp, &mut fp);
-                    xp[j] = x[j] - h;
-                    self.rhs(t, &xp, &mut fm);
-                    xp[j] = x[j];
-                    jac.set_column(j, &((fp - fm) / (2.0 * h)));
-                }
-                jac
-            )
-        };
+        );
     }
     let nk = consts.list.len();
     let k_idx: Vec<usize> = consts.list.iter().map(|e| pre.add(e)).collect();
@@ -805,8 +782,8 @@ pub fn expand(model: &Model, red: &Reduced) -> TokenStream {
                 #rhs_body
             }
 
-            /// The Jacobian ∂f/∂x.
-            #[allow(unused_variables, clippy::all)]
+            /// The Jacobian ∂f/∂x: exact (symbolic, from the spec); A for a linear model.
+            #[allow(non_snake_case, unused_variables, unused_parens, unused_mut, clippy::all)]
             pub fn jacobian(&self, t: f64, x: &::nalgebra::SVector<f64, #n>) -> ::nalgebra::SMatrix<f64, #n, #n> {
                 #jacobian_body
             }
@@ -851,6 +828,120 @@ pub fn expand(model: &Model, red: &Reduced) -> TokenStream {
             }
         }
     }
+}
+
+/// The body of a function returning the evaluated [`RateDerivative`] `d` (n × `cols`) at
+/// (t, x): its symbolic rows as one straight-line program (shared subexpressions once,
+/// `model_spec::cse`); rows of a numeric block J z = r as J⁻¹ (∂r/∂v − (∂J/∂v) z), with z the
+/// block's rates from `rhs` (the precomputed inverse when J is parameter-only). A block
+/// singular at the state gives NaN rows, as `rhs` gives NaN rates.
+fn rate_derivative_body(
+    red: &Reduced,
+    d: &RateDerivative,
+    cols: usize,
+    names: &Names,
+) -> TokenStream {
+    let n = red.states.len();
+    let mut exprs: Vec<Expr> = Vec::new();
+    let mut push = |e: &Expr| {
+        exprs.push(e.clone());
+        exprs.len() - 1
+    };
+    let mut entries = Vec::new();
+    for (i, row) in d.rows.iter().enumerate() {
+        for (j, e) in row.iter().flatten().enumerate() {
+            if !e.is_zero() {
+                entries.push((i, j, push(e)));
+            }
+        }
+    }
+    struct BlockIdx {
+        jm: Vec<usize>,
+        dr: Vec<(usize, usize, usize)>,
+        dj: Vec<(usize, usize, usize, usize)>,
+    }
+    let mut blocks = Vec::new();
+    for (b, bd) in red.numeric.iter().zip(&d.blocks) {
+        let jm = if b.constant {
+            Vec::new()
+        } else {
+            b.matrix.iter().flatten().map(&mut push).collect()
+        };
+        let mut dr = Vec::new();
+        for (i, row) in bd.rhs.iter().enumerate() {
+            for (j, e) in row.iter().enumerate() {
+                if !e.is_zero() {
+                    dr.push((i, j, push(e)));
+                }
+            }
+        }
+        let dj = bd
+            .matrix
+            .iter()
+            .map(|(v, i, k, e)| (*v, *i, *k, push(e)))
+            .collect();
+        blocks.push(BlockIdx { jm, dr, dj });
+    }
+    let prog = Program::compile(&exprs);
+    let (lets, vals) = render(&prog, &|s| {
+        names
+            .runtime(s)
+            .parse::<TokenStream>()
+            .expect("symbol names are valid Rust")
+    });
+    let sets = entries.iter().map(|&(i, j, k)| {
+        let v = &vals[k];
+        quote!(__d[(#i, #j)] = #v;)
+    });
+    let rates = (!blocks.is_empty()).then(|| {
+        quote!(
+            let mut __f = ::nalgebra::SVector::<f64, #n>::zeros();
+            self.rhs(t, x, &mut __f);
+        )
+    });
+    let block_code = red.numeric.iter().zip(&blocks).enumerate().map(|(bi, (b, ix))| {
+        let m = b.states.len();
+        let c_sets = ix.dr.iter().map(|&(i, j, k)| {
+            let v = &vals[k];
+            quote!(__c[(#i, #j)] = #v;)
+        });
+        let c_minus = ix.dj.iter().map(|&(v, i, k, e)| {
+            let dj = &vals[e];
+            let s = b.states[k];
+            quote!(__c[(#i, #v)] -= #dj * __f[#s];)
+        });
+        let solve = if b.constant {
+            let f = format_ident!("jinv{}", bi);
+            quote!(let __y = self.#f * __c;)
+        } else {
+            let jm = ix.jm.iter().map(|&k| &vals[k]);
+            quote!(
+                let __jm = ::nalgebra::SMatrix::<f64, #m, #m>::from_row_slice(&[#(#jm),*]);
+                let __y = __jm.lu().solve(&__c).unwrap_or_else(|| ::nalgebra::SMatrix::<f64, #m, #cols>::repeat(f64::NAN));
+            )
+        };
+        let rows = b
+            .states
+            .iter()
+            .enumerate()
+            .map(|(k, s)| quote!(__d.set_row(#s, &__y.row(#k));));
+        quote!({
+            let mut __c = ::nalgebra::SMatrix::<f64, #m, #cols>::zeros();
+            #(#c_sets)*
+            #(#c_minus)*
+            #solve
+            #(#rows)*
+        })
+    });
+    quote!(
+        let _ = (t, x);
+        let mut __d = ::nalgebra::SMatrix::<f64, #n, #cols>::zeros();
+        #(#lets)*
+        #(#sets)*
+        #rates
+        #(#block_code)*
+        __d
+    )
 }
 
 /// The sign constraint of a base parameter, read from the spec (the resolved parameter
