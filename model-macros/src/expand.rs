@@ -13,6 +13,11 @@
 //! A linear model also gets `state_matrix_derivative(param)`: ∂A/∂p for each base parameter,
 //! differentiated symbolically from A (through the derived parameters) and evaluated on call,
 //! so that construction, the optimisers' hot path, costs nothing more.
+//!
+//! A nonlinear model gets its exact Jacobian ∂f/∂x in `jacobian` and its parameter Jacobian
+//! ∂f/∂p in `param_jacobian` (`model_spec::jacobian`): each one straight-line program over
+//! the states and parameters with shared subexpressions computed once, rows of numeric
+//! blocks as J⁻¹ (∂r/∂v − (∂J/∂v) z) with z the block's rates from `rhs`.
 
 use std::collections::BTreeMap;
 

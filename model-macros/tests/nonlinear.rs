@@ -6,7 +6,7 @@
 
 use model_macros::model;
 use nalgebra::{SMatrix, SVector};
-use solver::{DenseOutput, Dp5Settings, OdeModel as _, integrate_dp5};
+use solver::{DenseOutput, Dp5Settings, integrate_dp5};
 
 model! {
     /// A point mass on a massless rod, its position written as Cartesian coordinate
@@ -431,4 +431,91 @@ fn spec_files_derived_at_run_time_agree_with_model() {
         m.rhs(0.0, x, &mut f);
         (f, m.jacobian(0.0, x), m.param_jacobian(0.0, x))
     });
+}
+
+model! {
+    pub struct Somieski;
+    include "tests/specs/somieski.shimmy" {}
+}
+
+/// The Somieski-type gear written by hand, independently of the spec: ψ̈ = (−k ψ − c ψ̇
+/// − e F(α)) / I, λ̇ = V sin ψ + (e − a) ψ̇ cos ψ − (V/σ) λ cos ψ, α = atan(λ/σ),
+/// F = C_Fα α_s tanh(α/α_s).
+struct HandSomieski(SomieskiParams);
+
+impl solver::OdeModel<3> for HandSomieski {
+    fn rhs(&self, _t: f64, x: &SVector<f64, 3>, dx: &mut SVector<f64, 3>) {
+        let p = &self.0;
+        let (psi, w, lam) = (x[0], x[1], x[2]);
+        let alpha = (lam / p.sigma).atan();
+        let force = p.C_Fa * p.alpha_s * (alpha / p.alpha_s).tanh();
+        dx[0] = w;
+        dx[1] = (-p.k_psi * psi - p.c_psi * w - p.e * force) / p.I_z;
+        dx[2] = p.V * psi.sin() + (p.e - p.a) * w * psi.cos() - p.V / p.sigma * lam * psi.cos();
+    }
+}
+
+#[test]
+fn a_hand_written_tyre_rate_law_simulates_as_the_hand_rhs() {
+    use solver::OdeModel as _;
+    assert_eq!(Somieski::STATE_NAMES, ["psi", "d_psi", "lam"]);
+    let p = SomieskiParams::default();
+    let model = Somieski::new(p).unwrap();
+    let hand = HandSomieski(p);
+    let path = format!("{}/tests/specs/somieski.shimmy", env!("CARGO_MANIFEST_DIR"));
+    let (parsed, red) = model_syntax::derive_file(std::path::Path::new(&path)).unwrap();
+    let base = parsed.defaults();
+    // Pointwise: the same arithmetic up to association, 1e-13 relative.
+    for x in [[0.05, 0.0, 0.0], [-0.1, 3.0, 0.01], [0.3, -20.0, -0.05]] {
+        let x = SVector::<f64, 3>::from_column_slice(&x);
+        let (mut f, mut g) = (SVector::zeros(), SVector::zeros());
+        model.rhs(0.0, &x, &mut f);
+        hand.rhs(0.0, &x, &mut g);
+        let r = red.rhs_at(&base, 0.0, x.as_slice()).unwrap();
+        for i in 0..3 {
+            assert!(
+                close(f[i], g[i], 1e-13),
+                "generated f{i} {} vs hand {}",
+                f[i],
+                g[i]
+            );
+            assert!(
+                close(r[i], g[i], 1e-13),
+                "run-time f{i} {} vs hand {}",
+                r[i],
+                g[i]
+            );
+        }
+        let fx = |x: &SVector<f64, 3>| {
+            let mut dx = SVector::zeros();
+            model.rhs(0.0, x, &mut dx);
+            dx
+        };
+        check_jacobian("Somieski", &fx, &model.jacobian(0.0, &x), &x);
+    }
+    // Simulated: 0.5 s from the spec's initial state, DP5 at rtol 1e-10. Each run is within
+    // its global error of the true solution (steps × rtol × |x| ≲ 1e-7 of the state's
+    // scale here); the two runs agree far inside 1e-6 of it.
+    let settings = Dp5Settings::with_tolerances(1e-10, 1e-12).unwrap();
+    let x0 = model.initial_state();
+    let a = integrate_dp5(&model, 0.0, &x0, 0.5, &settings).unwrap();
+    let b = integrate_dp5(&hand, 0.0, &x0, 0.5, &settings).unwrap();
+    let times: Vec<f64> = (1..=50).map(|k| 0.01 * k as f64).collect();
+    // Each state's scale: its largest magnitude over the run.
+    let mut scale = SVector::<f64, 3>::zeros();
+    for &t in &times {
+        scale = scale.zip_map(&b.state(t).unwrap(), |s, x| s.max(x.abs()));
+    }
+    assert!(scale.iter().all(|s| *s > 0.0));
+    for &t in &times {
+        let (xa, xb) = (a.state(t).unwrap(), b.state(t).unwrap());
+        for i in 0..3 {
+            assert!(
+                (xa[i] - xb[i]).abs() <= 1e-6 * scale[i],
+                "t = {t}: state {i} {} vs hand {}",
+                xa[i],
+                xb[i]
+            );
+        }
+    }
 }

@@ -111,6 +111,27 @@ pub enum SpecError {
         /// The tyre.
         origin: Origin,
     },
+    /// A tyre gives both forms of one law (`lateral` and `lateral_force`, or `aligning`
+    /// and `aligning_moment`).
+    #[error("tyre `{state}` gives both `{field}` and `{other}`; use one")]
+    TyreLawTwice {
+        /// The tyre's state name.
+        state: String,
+        /// The field that is in excess.
+        field: &'static str,
+        /// The field it excludes.
+        other: &'static str,
+        /// The tyre.
+        origin: Origin,
+    },
+    /// A rate law uses the rate (or a higher derivative) of its own state.
+    #[error("the rate law of `{state}` uses `dot({state})`; write ṡ = f(states, t) without it")]
+    RateUsesItself {
+        /// The state.
+        state: String,
+        /// Its name in the rate law.
+        origin: Origin,
+    },
     /// A coordinate appears in no energy with inertia, damping or stiffness.
     #[error("coordinate `{coord}` has neither inertia, damping nor stiffness")]
     Unconstrained {
@@ -204,6 +225,8 @@ impl SpecError {
             | DefaultNegative { origin, .. }
             | TyreWithoutSpeed { origin, .. }
             | TyreMissing { origin, .. }
+            | TyreLawTwice { origin, .. }
+            | RateUsesItself { origin, .. }
             | Unconstrained { origin, .. }
             | SingularMassMatrix { origin, .. }
             | NonlinearInAccelerations { origin, .. }

@@ -46,6 +46,8 @@ pub enum CoordKind {
     Node,
     /// A tyre's deflection-angle state.
     Tyre,
+    /// A first-order state with an explicit rate law (`rate s = e`).
+    Rate,
 }
 
 /// A resolved coordinate.
@@ -74,12 +76,12 @@ pub struct Contribution {
     pub q: Vec<(usize, Expr)>,
 }
 
-/// A resolved tyre.
+/// A resolved first-order equation: a tyre's, or a rate law's.
 #[derive(Clone, Debug)]
 pub struct TyreEq {
     /// Index of its state among the coordinates.
     pub state: usize,
-    /// The residual σ α̇ + V α − V h − ẏ_c + a ḣ.
+    /// The residual σ α̇ + V α − V h − ẏ_c + a ḣ (a tyre), or ṡ − e (a rate law ṡ = e).
     pub residual: Expr,
     /// The tyre's element.
     pub origin: Origin,
@@ -105,7 +107,7 @@ pub struct System {
     pub dissipation: Expr,
     /// Generalised forces, one per coordinate (zero for tyre states).
     pub forces: Vec<Expr>,
-    /// Tyre equations.
+    /// First-order equations: the tyres' and the rate laws'.
     pub tyres: Vec<TyreEq>,
     /// Per-element contributions.
     pub contributions: Vec<Contribution>,
@@ -353,6 +355,24 @@ impl System {
                     });
                     elements.push((el.kind.clone(), el.origin));
                 }
+                ElementKind::Rate {
+                    state,
+                    state_origin,
+                    ..
+                } => {
+                    declare(
+                        &mut names,
+                        state,
+                        Sym::Coord(coords.len() as u32, 0),
+                        *state_origin,
+                    )?;
+                    coords.push(CoordInfo {
+                        name: state.clone(),
+                        kind: CoordKind::Rate,
+                        origin: *state_origin,
+                    });
+                    elements.push((el.kind.clone(), el.origin));
+                }
                 k => elements.push((k.clone(), el.origin)),
             }
         }
@@ -458,9 +478,29 @@ impl System {
                     };
                     let speed = any(&need(&t.speed, "speed")?)?;
                     let sigma = any(&need(&t.relaxation, "relaxation")?)?;
-                    let (cf, yc) = match &t.lateral {
-                        Some((cf, yc)) => (any(cf)?, r.on(yc, origin)?),
-                        None => {
+                    let twice = |field, other| SpecError::TyreLawTwice {
+                        state: t.state.clone(),
+                        field,
+                        other,
+                        origin,
+                    };
+                    if t.lateral.is_some() && t.lateral_force.is_some() {
+                        return Err(twice("lateral_force", "lateral"));
+                    }
+                    if t.aligning.is_some() && t.aligning_moment.is_some() {
+                        return Err(twice("aligning_moment", "aligning"));
+                    }
+                    // Force laws (F at y) are kept apart, so that the linear law's forces
+                    // are formed exactly as before.
+                    let mut laws: Vec<(Expr, Expr)> = Vec::new();
+                    let (cf, yc) = match (&t.lateral, &t.lateral_force) {
+                        (Some((cf, yc)), _) => (any(cf)?, r.on(yc, origin)?),
+                        (None, Some((fy, yc))) => {
+                            let yc = r.on(yc, origin)?;
+                            laws.push((any(fy)?, yc.clone()));
+                            (Expr::zero(), yc)
+                        }
+                        (None, None) => {
                             return Err(SpecError::TyreMissing {
                                 state: t.state.clone(),
                                 field: "lateral",
@@ -468,9 +508,14 @@ impl System {
                             });
                         }
                     };
-                    let (cm, h) = match &t.aligning {
-                        Some((cm, h)) => (any(cm)?, r.on(h, origin)?),
-                        None => (Expr::zero(), Expr::zero()),
+                    let (cm, h) = match (&t.aligning, &t.aligning_moment) {
+                        (Some((cm, h)), _) => (any(cm)?, r.on(h, origin)?),
+                        (None, Some((mz, h))) => {
+                            let h = r.on(h, origin)?;
+                            laws.push((any(mz)?, h.clone()));
+                            (Expr::zero(), h)
+                        }
+                        (None, None) => (Expr::zero(), Expr::zero()),
                     };
                     let half_contact = match &t.half_contact {
                         Some(a) => any(a)?,
@@ -491,6 +536,13 @@ impl System {
                         if !f.is_zero() {
                             c.q.push((i, count.mul(&f).mul(&alpha).neg()));
                         }
+                        // Force laws: Q_q += −n F ∂y/∂q for each law F at y.
+                        for (law, at) in &laws {
+                            let f = law.mul(&at.diff(s));
+                            if !f.is_zero() {
+                                c.q.push((i, count.mul(&f).neg()));
+                            }
+                        }
                     }
                     let residual = Expr::sum([
                         sigma.mul(&Expr::sym(Sym::Coord(state as u32, 1))),
@@ -502,6 +554,28 @@ impl System {
                     tyres.push(TyreEq {
                         state,
                         residual,
+                        origin,
+                    });
+                }
+                ElementKind::Rate {
+                    state,
+                    state_origin,
+                    rate,
+                } => {
+                    let k = coords
+                        .iter()
+                        .position(|c| &c.name == state)
+                        .expect("declared above");
+                    let e = any(rate)?;
+                    if e.any_sym(&|s| matches!(s, Sym::Coord(j, o) if *j as usize == k && *o > 0)) {
+                        return Err(SpecError::RateUsesItself {
+                            state: state.clone(),
+                            origin: *state_origin,
+                        });
+                    }
+                    tyres.push(TyreEq {
+                        state: k,
+                        residual: Expr::sym(Sym::Coord(k as u32, 1)).sub(&e),
                         origin,
                     });
                 }

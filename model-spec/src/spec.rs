@@ -17,6 +17,7 @@
 //! | `Gyroscopic { g: G, a, w }` | Q_q += G (∂a/∂q ẇ − ∂w/∂q ȧ) (skew-symmetric, no work) |
 //! | `Force { value: F, on: q }` | Q_q += F |
 //! | `Tyre` | see [`Tyre`] |
+//! | `Rate { state: s, rate: e }` | a first-order state s with ṡ = e |
 //! | `Network` | see [`crate::network`] |
 
 use crate::device::Network;
@@ -73,7 +74,10 @@ pub struct Coordinate {
 /// A straight-tangent tyre model (docs/model.md eq 9 and the tyre forces):
 /// a first-order deflection-angle state α with
 /// σ α̇ + V α = V h + ẏ_c − a ḣ, and generalised forces
-/// Q_q = −n (C_Fα ∂y_c/∂q + C_Mα ∂h/∂q) α on every coordinate q.
+/// Q_q = −n (C_Fα ∂y_c/∂q + C_Mα ∂h/∂q) α on every coordinate q. With a force law
+/// (`lateral_force F_y at y_c`, `aligning_moment M_z on h`, any expressions of α and the
+/// other states, e.g. a saturating C_Fα α_s tanh(α/α_s)) the forces are
+/// Q_q = −n (F_y ∂y_c/∂q + M_z ∂h/∂q) instead; the linear law is F_y = C_Fα α, M_z = C_Mα α.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Tyre {
     /// The name of the state α.
@@ -91,6 +95,10 @@ pub struct Tyre {
     /// Aligning-moment slope C_Mα and the wheel heading h (optional; without it h is taken
     /// as zero, which is only sensible for a tyre that cannot yaw).
     pub aligning: Option<(SpecExpr, SpecExpr)>,
+    /// A lateral force law F_y and y_c (instead of `lateral`).
+    pub lateral_force: Option<(SpecExpr, SpecExpr)>,
+    /// An aligning moment law M_z and h (instead of `aligning`).
+    pub aligning_moment: Option<(SpecExpr, SpecExpr)>,
 }
 
 /// What an element contributes (see the module documentation for the energies).
@@ -168,6 +176,16 @@ pub enum ElementKind {
     Tyre(Tyre),
     /// A device network between two nodes.
     Network(Network),
+    /// A first-order state with an explicit rate law ṡ = rate (for a tyre or any other
+    /// first-order law written by hand).
+    Rate {
+        /// The state's name (a new coordinate).
+        state: String,
+        /// Where it was named.
+        state_origin: Origin,
+        /// ṡ: any expression of parameters, states, `dot(q)` of coordinates and `t`.
+        rate: SpecExpr,
+    },
 }
 
 /// An element with its origin.

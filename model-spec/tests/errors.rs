@@ -71,6 +71,8 @@ fn tyre_without_speed_is_a_typed_error() {
             half_contact: None,
             lateral: Some((ex("k"), ex("q"))),
             aligning: None,
+            lateral_force: None,
+            aligning_moment: None,
         }),
         origin: Origin(9),
     });

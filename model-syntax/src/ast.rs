@@ -43,6 +43,7 @@ pub const ELEMENTS: &[&str] = &[
     "force",
     "tyre",
     "network",
+    "rate",
 ];
 
 /// A parsed spec: `model!`'s input, or a spec file.
@@ -559,6 +560,8 @@ fn parse_element(input: ParseStream, cx: &mut Cx) -> syn::Result<Element> {
                 half_contact: None,
                 lateral: None,
                 aligning: None,
+                lateral_force: None,
+                aligning_moment: None,
             };
             while !content.is_empty() {
                 let field: Ident = content.parse()?;
@@ -592,10 +595,38 @@ fn parse_element(input: ParseStream, cx: &mut Cx) -> syn::Result<Element> {
                         content.parse::<kw::on>()?;
                         t.aligning = Some((cm, parse_expr(&content, cx)?));
                     }
+                    "lateral_force" | "aligning_moment" => {
+                        let lateral = field == "lateral_force";
+                        let (slot, other, link) = if lateral {
+                            (&mut t.lateral_force, t.lateral.is_some(), "lateral")
+                        } else {
+                            (&mut t.aligning_moment, t.aligning.is_some(), "aligning")
+                        };
+                        if slot.is_some() {
+                            return Err(dup());
+                        }
+                        if other {
+                            return Err(syn::Error::new(
+                                field.span(),
+                                format!(
+                                    "tyre `{state}` gives both `{field}` and `{link}`; use one"
+                                ),
+                            ));
+                        }
+                        let law = parse_expr(&content, cx)?;
+                        let target = if lateral {
+                            content.parse::<kw::at>()?;
+                            parse_expr(&content, cx)?
+                        } else {
+                            content.parse::<kw::on>()?;
+                            parse_expr(&content, cx)?
+                        };
+                        *slot = Some((law, target));
+                    }
                     _ => {
                         return Err(syn::Error::new(
                             field.span(),
-                            "unknown tyre field; expected `count`, `relaxation`, `speed`, `half_contact`, `lateral` or `aligning`",
+                            "unknown tyre field; expected `count`, `relaxation`, `speed`, `half_contact`, `lateral`, `aligning`, `lateral_force` or `aligning_moment`",
                         ));
                     }
                 }
@@ -610,6 +641,15 @@ fn parse_element(input: ParseStream, cx: &mut Cx) -> syn::Result<Element> {
                 input.parse::<Token![;]>()?;
             }
             return Ok(el);
+        }
+        "rate" => {
+            let state: Ident = input.parse()?;
+            input.parse::<Token![=]>()?;
+            ElementKind::Rate {
+                state: state.to_string(),
+                state_origin: cx.origin(state.span()),
+                rate: parse_expr(input, cx)?,
+            }
         }
         "network" => {
             let from = parse_terminal(input, cx)?;

@@ -161,6 +161,8 @@ pub fn gear(params: &[(&str, f64)], device: Option<Device>, yaw_torque: bool) ->
         half_contact: Some(ex("a")),
         lateral: Some((ex("C_Fa"), ex("(f_a + r * f_a1) * eta + r * phi + e * psi"))),
         aligning: Some((ex("C_Ma"), ex("psi"))),
+        lateral_force: None,
+        aligning_moment: None,
     }));
     if yaw_torque {
         s.add(ElementKind::Force {
