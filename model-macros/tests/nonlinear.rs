@@ -355,6 +355,10 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * a.abs().max(b.abs()).max(1.0)
 }
 
+/// A model's f, ∂f/∂x and ∂f/∂p at one state.
+type Evaluated<const N: usize, const P: usize> =
+    (SVector<f64, N>, SMatrix<f64, N, N>, SMatrix<f64, N, P>);
+
 /// The spec file derived at run time (text → `Reduced`, interpreted) against the same file
 /// through `model!` (compiled): rhs, ∂f/∂x and ∂f/∂p to 1e-12. The two evaluate the same
 /// expressions in different association orders (precomputed coefficients, shared
@@ -363,9 +367,7 @@ fn runtime_agrees<const N: usize, const P: usize>(
     file: &str,
     defaults: &[f64],
     points: &[SVector<f64, N>],
-    generated: &dyn Fn(
-        &SVector<f64, N>,
-    ) -> (SVector<f64, N>, SMatrix<f64, N, N>, SMatrix<f64, N, P>),
+    generated: &dyn Fn(&SVector<f64, N>) -> Evaluated<N, P>,
 ) {
     let path = format!("{}/tests/specs/{file}", env!("CARGO_MANIFEST_DIR"));
     let (parsed, red) = model_syntax::derive_file(std::path::Path::new(&path)).unwrap();

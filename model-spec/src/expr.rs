@@ -683,7 +683,7 @@ impl Expr {
             Func::Atan => dx.mul(&Expr::one().add(&x.powi(2)).powi(-1)),
             Func::Exp => dx.mul(&here()),
             Func::Ln => dx.div(x),
-            Func::Abs => dx.mul(&Expr::apply(Func::Sign, &[x.clone()])),
+            Func::Abs => dx.mul(&Expr::apply(Func::Sign, std::slice::from_ref(x))),
             Func::Sign => Expr::zero(),
             Func::Min | Func::Max => {
                 // min/max(a, b) = (a + b)/2 ∓ |a − b|/2.
@@ -700,11 +700,11 @@ impl Expr {
             Func::Deadzone => {
                 // Outside the gap (|x| > d) the slope is 1 in x and −sign(x) in d, inside 0.
                 let w = &args[1];
-                let gap = Expr::apply(Func::Abs, &[x.clone()]).sub(w);
+                let gap = Expr::apply(Func::Abs, std::slice::from_ref(x)).sub(w);
                 let outside = Expr::one()
                     .add(&Expr::apply(Func::Sign, &[gap]))
                     .scale(half);
-                let sx = Expr::apply(Func::Sign, &[x.clone()]);
+                let sx = Expr::apply(Func::Sign, std::slice::from_ref(x));
                 outside.mul(&dx.sub(&sx.mul(&d[1])))
             }
         }

@@ -44,6 +44,9 @@ pub struct BlockDerivative {
     pub matrix: Vec<(usize, usize, usize, Expr)>,
 }
 
+/// The derivative of each symbol by one variable (`None` for zero).
+type SymDerivative<'a> = dyn Fn(&Sym) -> Option<Expr> + 'a;
+
 impl Reduced {
     /// d(parameter j)/d(base parameter `param`) for every parameter j (base, then derived in
     /// order), `None` where it is zero.
@@ -67,7 +70,7 @@ impl Reduced {
 
     /// The derivative of the rates by the variables whose symbol derivatives `dsyms` gives
     /// (one closure per variable: the derivative of each symbol by it, `None` for zero).
-    fn rate_derivative(&self, dsyms: &[&dyn Fn(&Sym) -> Option<Expr>]) -> RateDerivative {
+    fn rate_derivative(&self, dsyms: &[&SymDerivative]) -> RateDerivative {
         let rows = self
             .rates
             .iter()
@@ -112,11 +115,11 @@ impl Reduced {
     /// ∂f/∂x symbolically (columns in state order).
     pub fn state_jacobian(&self) -> RateDerivative {
         let syms: Vec<Sym> = (0..self.states.len()).map(|k| self.state_sym(k)).collect();
-        let ds: Vec<Box<dyn Fn(&Sym) -> Option<Expr>>> = syms
+        let ds: Vec<Box<SymDerivative>> = syms
             .iter()
             .map(|&v| Box::new(move |s: &Sym| (*s == v).then(Expr::one)) as Box<_>)
             .collect();
-        let refs: Vec<&dyn Fn(&Sym) -> Option<Expr>> = ds.iter().map(|d| d.as_ref()).collect();
+        let refs: Vec<&SymDerivative> = ds.iter().map(|d| d.as_ref()).collect();
         self.rate_derivative(&refs)
     }
 
@@ -126,7 +129,7 @@ impl Reduced {
         let chains: Vec<Vec<Option<Expr>>> = (0..self.system.n_base)
             .map(|p| self.param_chain(p))
             .collect();
-        let ds: Vec<Box<dyn Fn(&Sym) -> Option<Expr> + '_>> = chains
+        let ds: Vec<Box<SymDerivative<'_>>> = chains
             .iter()
             .map(|c| {
                 Box::new(move |s: &Sym| match s {
@@ -135,7 +138,7 @@ impl Reduced {
                 }) as Box<_>
             })
             .collect();
-        let refs: Vec<&dyn Fn(&Sym) -> Option<Expr>> = ds.iter().map(|d| d.as_ref()).collect();
+        let refs: Vec<&SymDerivative> = ds.iter().map(|d| d.as_ref()).collect();
         self.rate_derivative(&refs)
     }
 

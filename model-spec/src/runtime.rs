@@ -225,7 +225,7 @@ pub fn max(a: f64, b: f64) -> f64 {
 /// for a negative or NaN width, or a NaN x.
 #[inline]
 pub fn deadzone(x: f64, d: f64) -> f64 {
-    if !(d >= 0.0) {
+    if d.is_nan() || d < 0.0 {
         f64::NAN
     } else if x > d {
         x - d

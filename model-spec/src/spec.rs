@@ -102,6 +102,9 @@ pub struct Tyre {
 }
 
 /// What an element contributes (see the module documentation for the energies).
+// A tyre's fields make its variant large; a spec holds a handful of elements and is read
+// once, so boxing it would only cost every builder an indirection.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum ElementKind {
     /// A mass or inertia `m` on a coordinate expression: T += ½ m ė².
