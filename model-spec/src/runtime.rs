@@ -135,54 +135,6 @@ pub fn unknown_state(name: &str, names: &[&str]) -> ParamError {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn suggestions_find_near_names() {
-        let names = ["I_psi_tot", "k_psi", "c_psi", "k_phi", "sigma"];
-        assert_eq!(suggest("k_pis", names), vec!["k_psi".to_string()]);
-        assert_eq!(suggest("sigam", names), vec!["sigma".to_string()]);
-        assert!(suggest("zzzzzz", names).is_empty());
-        let e = unknown_param("I_psi_to", &names);
-        assert_eq!(
-            e.to_string(),
-            "unknown parameter `I_psi_to`; did you mean `I_psi_tot`?"
-        );
-    }
-
-    #[test]
-    fn values_are_checked() {
-        assert!(check_value("r", 0.4, true).is_ok());
-        assert_eq!(
-            check_value("r", 0.0, true),
-            Err(ParamError::NotPositive {
-                name: "r".into(),
-                value: 0.0
-            })
-        );
-        assert!(matches!(
-            check_value("e", f64::NAN, false),
-            Err(ParamError::NonFinite { .. })
-        ));
-        assert!(check_value("e", -1.0, false).is_ok());
-        assert!(check_bounded("c", 0.0, Bound::NonNegative).is_ok());
-        assert!(check_bounded("c", 1e300, Bound::NonNegative).is_ok());
-        assert_eq!(
-            check_bounded("c", -1e-300, Bound::NonNegative),
-            Err(ParamError::Negative {
-                name: "c".into(),
-                value: -1e-300
-            })
-        );
-        assert!(matches!(
-            check_bounded("c", f64::NEG_INFINITY, Bound::NonNegative),
-            Err(ParamError::NonFinite { .. })
-        ));
-    }
-}
-
 /// `sign(x)`: −1, 0 or 1 for x < 0, x = 0, x > 0 (NaN for NaN). Unlike `f64::signum`, zero
 /// maps to zero: that makes `abs′ = sign` the mean of the one-sided derivatives at the kink.
 #[inline]
@@ -234,5 +186,53 @@ pub fn deadzone(x: f64, d: f64) -> f64 {
     } else {
         // 0 inside the gap; NaN stays NaN.
         0.0 * x
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn suggestions_find_near_names() {
+        let names = ["I_psi_tot", "k_psi", "c_psi", "k_phi", "sigma"];
+        assert_eq!(suggest("k_pis", names), vec!["k_psi".to_string()]);
+        assert_eq!(suggest("sigam", names), vec!["sigma".to_string()]);
+        assert!(suggest("zzzzzz", names).is_empty());
+        let e = unknown_param("I_psi_to", &names);
+        assert_eq!(
+            e.to_string(),
+            "unknown parameter `I_psi_to`; did you mean `I_psi_tot`?"
+        );
+    }
+
+    #[test]
+    fn values_are_checked() {
+        assert!(check_value("r", 0.4, true).is_ok());
+        assert_eq!(
+            check_value("r", 0.0, true),
+            Err(ParamError::NotPositive {
+                name: "r".into(),
+                value: 0.0
+            })
+        );
+        assert!(matches!(
+            check_value("e", f64::NAN, false),
+            Err(ParamError::NonFinite { .. })
+        ));
+        assert!(check_value("e", -1.0, false).is_ok());
+        assert!(check_bounded("c", 0.0, Bound::NonNegative).is_ok());
+        assert!(check_bounded("c", 1e300, Bound::NonNegative).is_ok());
+        assert_eq!(
+            check_bounded("c", -1e-300, Bound::NonNegative),
+            Err(ParamError::Negative {
+                name: "c".into(),
+                value: -1e-300
+            })
+        );
+        assert!(matches!(
+            check_bounded("c", f64::NEG_INFINITY, Bound::NonNegative),
+            Err(ParamError::NonFinite { .. })
+        ));
     }
 }

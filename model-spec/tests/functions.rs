@@ -31,13 +31,13 @@ fn cases() -> Vec<(&'static str, Expr)> {
     let u = x().mul(&y()).add(&Expr::from_f64(0.25)); // x y + 1/4
     let v = x().sub(&y().scale(model_spec::expr::Coef::Rat(1, 2)));
     vec![
-        ("tan", f(Func::Tan, &[u.clone()])),
-        ("atan", f(Func::Atan, &[u.clone()])),
-        ("tanh", f(Func::Tanh, &[u.clone()])),
-        ("exp", f(Func::Exp, &[u.clone()])),
+        ("tan", f(Func::Tan, std::slice::from_ref(&u))),
+        ("atan", f(Func::Atan, std::slice::from_ref(&u))),
+        ("tanh", f(Func::Tanh, std::slice::from_ref(&u))),
+        ("exp", f(Func::Exp, std::slice::from_ref(&u))),
         ("ln", f(Func::Ln, &[x().powi(2).add(&Expr::int(1))])),
-        ("abs", f(Func::Abs, &[v.clone()])),
-        ("sign", f(Func::Sign, &[v.clone()]).mul(&x())),
+        ("abs", f(Func::Abs, std::slice::from_ref(&v))),
+        ("sign", f(Func::Sign, std::slice::from_ref(&v)).mul(&x())),
         ("min", f(Func::Min, &[u.clone(), v.clone()])),
         ("max", f(Func::Max, &[u.clone(), v.clone()])),
         ("deadzone", f(Func::Deadzone, &[v.clone(), y().powi(2)])),
@@ -271,6 +271,8 @@ fn the_text_parser_checks_calls() {
 /// A nonlinear model with every function derives; its exact Jacobians match central
 /// differences of its rhs; a linear model's ∂f/∂x by the same route is A.
 #[test]
+// Index loops over states and parameters read like the matrices they check.
+#[allow(clippy::needless_range_loop)]
 fn derived_jacobians_are_exact() {
     let mut s = Spec::new("N");
     s.param("m", 1.2);
