@@ -3,6 +3,7 @@
 //! Every error carries the [`Origin`] of the offending spec item (a name, an element, a
 //! coordinate), so that the `model!` macro can point at the token the user wrote.
 
+use crate::domain::Domain;
 use crate::origin::Origin;
 
 use crate::suggest::did_you_mean as hint;
@@ -176,6 +177,57 @@ pub enum SpecError {
         /// The spec's name.
         origin: Origin,
     },
+    /// An expression tree deeper than [`crate::spec_expr::MAX_EXPR_DEPTH`] (built by a
+    /// program; the parsers refuse such text as they read it).
+    #[error(
+        "expression nested deeper than {} levels",
+        crate::spec_expr::MAX_EXPR_DEPTH
+    )]
+    TooDeep {
+        /// The item holding the expression.
+        origin: Origin,
+    },
+    /// An element's value is outside its element's domain at the defaults
+    /// ([`crate::domain`]).
+    #[error("{what} value {value:e} is outside its domain: a {what} must be {domain}")]
+    OutOfDomain {
+        /// The element or field (`spring`, `modal mass`, `tyre count`, ...).
+        what: &'static str,
+        /// Its value at the defaults.
+        value: f64,
+        /// Its domain.
+        domain: Domain,
+        /// Where its expression (or the element) was written.
+        origin: Origin,
+    },
+    /// A derived parameter is not finite at the defaults.
+    #[error("derived parameter `{name}` is not finite at the defaults ({value})")]
+    NonFiniteDerived {
+        /// The derived parameter.
+        name: String,
+        /// Its value.
+        value: f64,
+        /// Its declaration.
+        origin: Origin,
+    },
+    /// An initial value is not finite.
+    #[error("the initial value of `{state}` is not a finite number")]
+    NonFiniteInitial {
+        /// The state.
+        state: String,
+        /// Where it was written.
+        origin: Origin,
+    },
+    /// A name the spec language reserves (`t` is time).
+    #[error(
+        "`{name}` is time and cannot name a parameter, coordinate or node; choose another name"
+    )]
+    Reserved {
+        /// The name.
+        name: String,
+        /// Where it was declared.
+        origin: Origin,
+    },
     /// An expression could not be parsed (run-time text parser only).
     #[error("cannot parse expression `{text}`: {reason}")]
     Parse {
@@ -212,6 +264,11 @@ impl SpecError {
             | MisplacedNode { origin, .. }
             | UnknownState { origin, .. }
             | NoCoordinates { origin }
+            | TooDeep { origin }
+            | OutOfDomain { origin, .. }
+            | NonFiniteDerived { origin, .. }
+            | NonFiniteInitial { origin, .. }
+            | Reserved { origin, .. }
             | Parse { origin, .. } => *origin,
         }
     }

@@ -12,6 +12,7 @@
 
 use std::collections::HashMap;
 
+use crate::domain::{Domain, DomainCheck};
 use crate::error::SpecError;
 use crate::expr::{Coef, Expr, Sym};
 use crate::network;
@@ -113,6 +114,8 @@ pub struct System {
     pub initial: Vec<Initial>,
     /// The spec's origin.
     pub origin: Origin,
+    /// Every element value with its domain ([`crate::domain`]), in element order.
+    pub domains: Vec<DomainCheck>,
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -232,9 +235,16 @@ fn half() -> Coef {
 impl System {
     /// Resolves and sums a spec (see the module documentation).
     pub fn build(spec: &Spec) -> Result<System, SpecError> {
+        check_depths(spec)?;
         let mut names: HashMap<String, Sym> = HashMap::new();
         let mut params = Vec::new();
         let declare = |names: &mut HashMap<String, Sym>, n: &str, s: Sym, o: Origin| {
+            if n == "t" {
+                return Err(SpecError::Reserved {
+                    name: n.into(),
+                    origin: o,
+                });
+            }
             if names.insert(n.to_string(), s).is_some() {
                 Err(SpecError::Duplicate {
                     name: n.into(),
@@ -315,7 +325,8 @@ impl System {
             });
         }
         let mut counter = 0usize;
-        let mut elements: Vec<(ElementKind, Origin)> = Vec::new();
+        // Each element with its origin and, for a network's part, its index in the device.
+        let mut elements: Vec<(ElementKind, Origin, Option<usize>)> = Vec::new();
         for el in &spec.elements {
             match &el.kind {
                 ElementKind::Network(net) => {
@@ -333,7 +344,12 @@ impl System {
                             origin: n.origin,
                         });
                     }
-                    elements.extend(parts.into_iter().map(|p| (p, el.origin)));
+                    elements.extend(
+                        parts
+                            .into_iter()
+                            .enumerate()
+                            .map(|(k, p)| (p, el.origin, Some(k))),
+                    );
                 }
                 ElementKind::Tyre(t) => {
                     declare(
@@ -347,9 +363,9 @@ impl System {
                         kind: CoordKind::Tyre,
                         origin: el.origin,
                     });
-                    elements.push((el.kind.clone(), el.origin));
+                    elements.push((el.kind.clone(), el.origin, None));
                 }
-                k => elements.push((k.clone(), el.origin)),
+                k => elements.push((k.clone(), el.origin, None)),
             }
         }
         if coords.is_empty() {
@@ -378,8 +394,61 @@ impl System {
         let n = coords.len();
         let mut contributions = Vec::new();
         let mut tyres = Vec::new();
-        for (kind, origin) in &elements {
+        let mut domains = Vec::new();
+        for (kind, origin, part) in &elements {
             let origin = *origin;
+            // The one rule of `crate::domain`: each value of this element with its domain.
+            let mut domain =
+                |what: &'static str, e: &SpecExpr, d: Domain| -> Result<(), SpecError> {
+                    domains.push(DomainCheck {
+                        what,
+                        domain: d,
+                        value: r.resolve(e, Ctx::Any)?,
+                        origin: e.first_origin().unwrap_or(origin),
+                        device_part: *part,
+                    });
+                    Ok(())
+                };
+            let in_network = part.is_some();
+            match kind {
+                ElementKind::Mass { m, .. } => domain("mass", m, Domain::Positive)?,
+                ElementKind::Spring { k, .. } => domain("spring", k, Domain::NonNegative)?,
+                ElementKind::Damper { c, .. } => domain(
+                    "damper",
+                    c,
+                    if in_network {
+                        Domain::Positive
+                    } else {
+                        Domain::NonNegative
+                    },
+                )?,
+                ElementKind::Inerter { b, .. } => domain("inerter", b, Domain::Positive)?,
+                ElementKind::Modal {
+                    mass, omega, zeta, ..
+                } => {
+                    domain("modal mass", mass, Domain::Positive)?;
+                    domain("modal frequency", omega, Domain::NonNegative)?;
+                    domain("modal damping", zeta, Domain::NonNegative)?;
+                }
+                ElementKind::Tyre(t) => {
+                    let fields = [
+                        ("tyre count", &t.count, Domain::PositiveInteger),
+                        ("tyre relaxation length", &t.relaxation, Domain::Positive),
+                        ("tyre speed", &t.speed, Domain::Positive),
+                        (
+                            "tyre half contact length",
+                            &t.half_contact,
+                            Domain::NonNegative,
+                        ),
+                    ];
+                    for (what, e, d) in fields {
+                        if let Some(e) = e {
+                            domain(what, e, d)?;
+                        }
+                    }
+                }
+                _ => {}
+            }
             let mut c = Contribution {
                 origin,
                 t: Expr::zero(),
@@ -515,7 +584,7 @@ impl System {
             }
         }
         let forces = forces.into_iter().map(Expr::sum).collect();
-        Ok(System {
+        let system = System {
             name: spec.name.clone(),
             params,
             n_base,
@@ -528,7 +597,40 @@ impl System {
             contributions,
             initial: spec.initial.clone(),
             origin: spec.origin,
-        })
+            domains,
+        };
+        system.check_defaults()?;
+        Ok(system)
+    }
+
+    /// The defaults give a model: every derived parameter and initial value finite, every
+    /// element value in its domain ([`crate::domain`]); each error at its own item.
+    fn check_defaults(&self) -> Result<(), SpecError> {
+        let vals = self.param_values(&self.defaults());
+        for (p, v) in self.params[self.n_base..].iter().zip(&vals[self.n_base..]) {
+            if !v.is_finite() {
+                return Err(SpecError::NonFiniteDerived {
+                    name: p.name.clone(),
+                    value: *v,
+                    origin: p.origin,
+                });
+            }
+        }
+        if let Some(init) = self.initial.iter().find(|i| !i.value.is_finite()) {
+            return Err(SpecError::NonFiniteInitial {
+                state: init.state.clone(),
+                origin: init.origin,
+            });
+        }
+        match crate::domain::first_violation(&self.domains, &vals) {
+            Some((c, value)) => Err(SpecError::OutOfDomain {
+                what: c.what,
+                value,
+                domain: c.domain,
+                origin: c.origin,
+            }),
+            None => Ok(()),
+        }
     }
 
     /// Lagrange's equation of coordinate `i` from the given energies and force.
@@ -619,4 +721,69 @@ impl System {
             .map(|p| p.default)
             .collect()
     }
+}
+
+/// Refuses expression and device trees deeper than [`crate::spec_expr::MAX_EXPR_DEPTH`]
+/// before any recursive walk meets them (the parsers refuse such text already; a program can
+/// still build one). Measured without recursion.
+fn check_depths(spec: &Spec) -> Result<(), SpecError> {
+    use crate::device::{Device, Terminal};
+    use crate::spec_expr::MAX_EXPR_DEPTH;
+    let deep = |e: &SpecExpr| e.depth() > MAX_EXPR_DEPTH;
+    let too_deep = |origin| Err(SpecError::TooDeep { origin });
+    for d in &spec.derived {
+        if deep(&d.expr) {
+            return too_deep(d.origin);
+        }
+    }
+    for el in &spec.elements {
+        let mut exprs: Vec<&SpecExpr> = Vec::new();
+        match &el.kind {
+            ElementKind::Mass { m: a, on: b }
+            | ElementKind::Spring { k: a, on: b }
+            | ElementKind::Damper { c: a, on: b }
+            | ElementKind::Inerter { b: a, on: b } => exprs.extend([a, b]),
+            ElementKind::Coupling { m, a, b } => exprs.extend([m, a, b]),
+            ElementKind::Gyroscopic { g, a, w } => exprs.extend([g, a, w]),
+            ElementKind::Modal {
+                mass, omega, zeta, ..
+            } => exprs.extend([mass, omega, zeta]),
+            ElementKind::Force { value, .. } => exprs.push(value),
+            ElementKind::Tyre(t) => {
+                exprs.extend(
+                    [&t.count, &t.relaxation, &t.speed, &t.half_contact]
+                        .into_iter()
+                        .flatten(),
+                );
+                for (a, b) in [&t.lateral, &t.aligning].into_iter().flatten() {
+                    exprs.extend([a, b]);
+                }
+            }
+            ElementKind::Network(net) => {
+                for t in [&net.from, &net.to] {
+                    if let Terminal::Expr(e) = t {
+                        exprs.push(e);
+                    }
+                }
+                // The device tree, walked with an explicit stack.
+                let mut stack = vec![(&net.device, 1usize)];
+                while let Some((d, depth)) = stack.pop() {
+                    if depth > MAX_EXPR_DEPTH {
+                        return too_deep(el.origin);
+                    }
+                    match d {
+                        Device::Spring(e) | Device::Damper(e) | Device::Inerter(e) => exprs.push(e),
+                        Device::Series(v) | Device::Parallel(v) => {
+                            stack.extend(v.iter().map(|x| (x, depth + 1)))
+                        }
+                        Device::Node(..) => {}
+                    }
+                }
+            }
+        }
+        if let Some(e) = exprs.into_iter().find(|e| deep(e)) {
+            return too_deep(e.first_origin().unwrap_or(el.origin));
+        }
+    }
+    Ok(())
 }

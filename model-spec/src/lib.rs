@@ -16,7 +16,7 @@
 //! [`reduce::Reduced::rhs_at`]).
 //!
 //! Modules, in pipeline order: [`origin`] (where an item was written), [`error`] (typed
-//! errors with origins), [`spec_expr`] (expressions as written), [`device`] (network data),
+//! errors with origins), [`domain`] (the domains of element values), [`spec_expr`] (expressions as written), [`device`] (network data),
 //! [`spec`] (the data model), [`expr`] (symbolic expressions), [`network`] (series/parallel
 //! devices expanded into elements), [`series_parallel`] (enumeration of every network of
 //! springs, dampers and inerters up to a size), [`lagrange`] (names, energies, equations),
@@ -28,6 +28,7 @@
 
 pub mod cse;
 pub mod device;
+pub mod domain;
 pub mod error;
 pub mod expr;
 pub mod lagrange;

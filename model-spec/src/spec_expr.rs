@@ -8,6 +8,13 @@
 use crate::error::SpecError;
 use crate::origin::Origin;
 
+/// The deepest expression tree a spec may hold (counting every operator and call on the way
+/// from the root to a leaf). Real specs stay below 20; the bound keeps every recursive walk
+/// of an expression (resolution, simplification, code generation, drop) far from stack
+/// overflow on hostile input. The parsers refuse deeper text as they read it, and
+/// [`crate::derive`] refuses deeper trees built by a program.
+pub const MAX_EXPR_DEPTH: usize = 200;
+
 /// A function allowed in expressions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Func {
@@ -70,6 +77,7 @@ impl SpecExpr {
             i: 0,
             origin,
             text,
+            nesting: 0,
         };
         let e = p.sum()?;
         p.ws();
@@ -92,6 +100,27 @@ impl SpecExpr {
         }
     }
 
+    /// The depth of the tree: 1 for a number or a name, one more per operator or call above
+    /// it. Computed without recursion, so any tree can be measured.
+    pub fn depth(&self) -> usize {
+        let mut deepest = 0;
+        let mut stack = vec![(self, 1usize)];
+        while let Some((e, d)) = stack.pop() {
+            deepest = deepest.max(d);
+            match e {
+                SpecExpr::Num(_) | SpecExpr::Name(..) | SpecExpr::Deriv(..) => {}
+                SpecExpr::Neg(x) | SpecExpr::Pow(x, _) | SpecExpr::Call(_, x) => {
+                    stack.push((x, d + 1))
+                }
+                SpecExpr::Bin(_, a, b) => {
+                    stack.push((a, d + 1));
+                    stack.push((b, d + 1));
+                }
+            }
+        }
+        deepest
+    }
+
     /// The origin of the first name in the expression, if any.
     pub fn first_origin(&self) -> Option<Origin> {
         let mut o = None;
@@ -107,6 +136,8 @@ struct TextParser<'a> {
     i: usize,
     origin: Origin,
     text: &'a str,
+    /// Unary minus signs, brackets and calls open around the current position.
+    nesting: usize,
 }
 
 impl TextParser<'_> {
@@ -126,28 +157,62 @@ impl TextParser<'_> {
         self.ws();
         self.s.get(self.i).copied()
     }
+    /// `Bin(op, e, r)` after checking that its depth stays within [`MAX_EXPR_DEPTH`]
+    /// (`depth` is e's, updated).
+    fn join(
+        &self,
+        e: SpecExpr,
+        op: BinOp,
+        r: SpecExpr,
+        depth: &mut usize,
+    ) -> Result<SpecExpr, SpecError> {
+        *depth = 1 + (*depth).max(r.depth());
+        if *depth > MAX_EXPR_DEPTH {
+            return Err(self.err(&format!(
+                "expression nested deeper than {MAX_EXPR_DEPTH} levels"
+            )));
+        }
+        Ok(e.bin(op, r))
+    }
+    /// Enters a unary minus, bracket or call: refused past [`MAX_EXPR_DEPTH`].
+    fn enter(&mut self) -> Result<(), SpecError> {
+        self.nesting += 1;
+        if self.nesting > MAX_EXPR_DEPTH {
+            return Err(self.err(&format!(
+                "expression nested deeper than {MAX_EXPR_DEPTH} levels"
+            )));
+        }
+        Ok(())
+    }
     fn sum(&mut self) -> Result<SpecExpr, SpecError> {
         let mut e = self.product()?;
+        let mut depth = e.depth();
         while let Some(c @ (b'+' | b'-')) = self.peek() {
             self.i += 1;
             let r = self.product()?;
-            e = e.bin(if c == b'+' { BinOp::Add } else { BinOp::Sub }, r);
+            let op = if c == b'+' { BinOp::Add } else { BinOp::Sub };
+            e = self.join(e, op, r, &mut depth)?;
         }
         Ok(e)
     }
     fn product(&mut self) -> Result<SpecExpr, SpecError> {
         let mut e = self.unary()?;
+        let mut depth = e.depth();
         while let Some(c @ (b'*' | b'/')) = self.peek() {
             self.i += 1;
             let r = self.unary()?;
-            e = e.bin(if c == b'*' { BinOp::Mul } else { BinOp::Div }, r);
+            let op = if c == b'*' { BinOp::Mul } else { BinOp::Div };
+            e = self.join(e, op, r, &mut depth)?;
         }
         Ok(e)
     }
     fn unary(&mut self) -> Result<SpecExpr, SpecError> {
         if self.peek() == Some(b'-') {
             self.i += 1;
-            return Ok(SpecExpr::Neg(Box::new(self.unary()?)));
+            self.enter()?;
+            let x = self.unary()?;
+            self.nesting -= 1;
+            return Ok(SpecExpr::Neg(Box::new(x)));
         }
         self.power()
     }
@@ -174,7 +239,9 @@ impl TextParser<'_> {
         match self.peek() {
             Some(b'(') => {
                 self.i += 1;
+                self.enter()?;
                 let e = self.sum()?;
+                self.nesting -= 1;
                 if self.peek() != Some(b')') {
                     return Err(self.err("expected `)`"));
                 }
@@ -194,6 +261,9 @@ impl TextParser<'_> {
                 let v: f64 = self.text[start..self.i]
                     .parse()
                     .map_err(|_| self.err("bad number"))?;
+                if !v.is_finite() {
+                    return Err(self.err("number is not a finite f64"));
+                }
                 Ok(SpecExpr::Num(v))
             }
             Some(c) if c.is_ascii_alphabetic() || c == b'_' => {
@@ -206,7 +276,9 @@ impl TextParser<'_> {
                 let name = &self.text[start..self.i];
                 if self.peek() == Some(b'(') {
                     self.i += 1;
+                    self.enter()?;
                     let arg = self.sum()?;
+                    self.nesting -= 1;
                     if self.peek() != Some(b')') {
                         return Err(self.err("expected `)`"));
                     }
@@ -264,5 +336,28 @@ mod tests {
         assert!(SpecExpr::parse("a +", Origin(0)).is_err());
         assert!(SpecExpr::parse("a ^ b", Origin(0)).is_err());
         assert!(SpecExpr::parse("foo(a)", Origin(0)).is_err());
+    }
+
+    #[test]
+    fn deep_and_non_finite_text_is_refused_not_a_stack_overflow() {
+        // Each of these overflowed the stack or parsed as infinity before the guards.
+        for text in [
+            format!("{}k", "-".repeat(20_000)),
+            format!("{}k{}", "(".repeat(20_000), ")".repeat(20_000)),
+            format!("k{}", " + k".repeat(20_000)),
+        ] {
+            let e = SpecExpr::parse(&text, Origin(0)).unwrap_err().to_string();
+            assert!(e.contains("nested deeper than 200"), "{e}");
+        }
+        let e = SpecExpr::parse("1e400 * k", Origin(0))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("not a finite"), "{e}");
+        // At the bound itself: accepted, and measured without recursion.
+        let ok = format!("{}k", "-".repeat(MAX_EXPR_DEPTH - 1));
+        assert_eq!(
+            SpecExpr::parse(&ok, Origin(0)).unwrap().depth(),
+            MAX_EXPR_DEPTH
+        );
     }
 }

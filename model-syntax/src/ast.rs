@@ -8,6 +8,7 @@ use model_spec::spec::{
     BinOp, Coordinate, DerivedParam, Element, ElementKind, Func, Initial, Origin, Param, Spec,
     SpecExpr, Tyre,
 };
+use model_spec::spec_expr::MAX_EXPR_DEPTH;
 use proc_macro2::{Span, TokenStream, TokenTree};
 use syn::parse::{ParseStream, Parser};
 use syn::{
@@ -61,6 +62,20 @@ pub struct Model {
 
 struct Cx {
     spans: Vec<Span>,
+    /// The keyword of every spring, damper and inerter of a device, in the order written.
+    elements: Vec<Span>,
+    /// Unary minus signs open around the current token (bounded by [`MAX_EXPR_DEPTH`]).
+    nesting: usize,
+}
+
+/// The depth guard of the expression parser: a tree or a chain of unary minus signs deeper
+/// than [`MAX_EXPR_DEPTH`] is refused at `span` (recursive walks of deeper trees could
+/// overflow the stack).
+fn too_deep(span: Span) -> syn::Error {
+    syn::Error::new(
+        span,
+        format!("expression nested deeper than {MAX_EXPR_DEPTH} levels"),
+    )
 }
 
 impl Cx {
@@ -72,7 +87,11 @@ impl Cx {
 
 /// Parses the tokens of a spec (the `model!` input, i.e. the part inside its braces).
 pub fn parse(tokens: TokenStream) -> syn::Result<Model> {
-    let mut cx = Cx { spans: Vec::new() };
+    let mut cx = Cx {
+        spans: Vec::new(),
+        elements: Vec::new(),
+        nesting: 0,
+    };
     let (attrs, vis, ident, spec) =
         (|input: ParseStream| parse_model(input, &mut cx)).parse2(tokens)?;
     Ok(Model {
@@ -171,7 +190,7 @@ fn parse_model(
             while !content.is_empty() {
                 let name: Ident = content.parse()?;
                 content.parse::<Token![=]>()?;
-                let value = parse_number(&content, "an initial value")?;
+                let value = parse_number(&content, "an initial value", Some(&name))?;
                 spec.initial.push(Initial {
                     state: name.to_string(),
                     value,
@@ -210,18 +229,46 @@ fn doc_text(attrs: &[Attribute]) -> Option<String> {
     }
 }
 
-fn parse_number(input: ParseStream, what: &str) -> syn::Result<f64> {
+/// A number literal, optionally negated: decimal, without a type suffix (`7400u8`) or a
+/// radix prefix (`0x10`), and finite as an f64 (`1e400` is not); `what` and the item it
+/// belongs to, `owner`, name it in errors.
+fn parse_number(input: ParseStream, what: &str, owner: Option<&Ident>) -> syn::Result<f64> {
     let neg = input.peek(Token![-]);
     if neg {
         input.parse::<Token![-]>()?;
     }
-    let v = if input.peek(LitFloat) {
-        input.parse::<LitFloat>()?.base10_parse::<f64>()?
+    let (v, span, text, suffix) = if input.peek(LitFloat) {
+        let lit = input.parse::<LitFloat>()?;
+        let v = lit.base10_parse::<f64>()?;
+        (v, lit.span(), lit.to_string(), lit.suffix().to_string())
     } else if input.peek(LitInt) {
-        input.parse::<LitInt>()?.base10_parse::<f64>()?
+        let lit = input.parse::<LitInt>()?;
+        let v = lit.base10_parse::<f64>()?;
+        (v, lit.span(), lit.to_string(), lit.suffix().to_string())
     } else {
         return Err(input.error(format!("expected a number ({what})")));
     };
+    let what = match owner {
+        Some(o) => format!("{what} `{o}`"),
+        None => what.to_string(),
+    };
+    let radix = ["0x", "0o", "0b"]
+        .iter()
+        .any(|p| text.to_ascii_lowercase().starts_with(p));
+    if !suffix.is_empty() || radix {
+        return Err(syn::Error::new(
+            span,
+            format!(
+                "`{text}` is not a plain decimal number ({what}); write it without a type suffix or radix prefix"
+            ),
+        ));
+    }
+    if !v.is_finite() {
+        return Err(syn::Error::new(
+            span,
+            format!("`{text}` is not a finite number ({what})"),
+        ));
+    }
     Ok(if neg { -v } else { v })
 }
 
@@ -275,7 +322,11 @@ fn parse_param(input: ParseStream, cx: &mut Cx, spec: &mut Spec) -> syn::Result<
             ));
         }
         input.parse::<Token![=]>()?;
-        default = Some(parse_number(input, "the default value of a parameter")?);
+        default = Some(parse_number(
+            input,
+            "the default value of a parameter",
+            Some(&name),
+        )?);
     }
     let unit = parse_unit(input)?;
     let mut bound: Option<(&str, Span)> = None;
@@ -334,7 +385,9 @@ fn parse_param(input: ParseStream, cx: &mut Cx, spec: &mut Spec) -> syn::Result<
 /// `atom := number | name | f '(' sum ')' | '(' sum ')'`.
 fn parse_expr(input: ParseStream, cx: &mut Cx) -> syn::Result<SpecExpr> {
     let mut e = parse_product(input, cx)?;
+    let mut depth = e.depth();
     loop {
+        let at = input.span();
         let op = if input.peek(Token![+]) {
             input.parse::<Token![+]>()?;
             BinOp::Add
@@ -345,13 +398,19 @@ fn parse_expr(input: ParseStream, cx: &mut Cx) -> syn::Result<SpecExpr> {
             return Ok(e);
         };
         let r = parse_product(input, cx)?;
+        depth = 1 + depth.max(r.depth());
+        if depth > MAX_EXPR_DEPTH {
+            return Err(too_deep(at));
+        }
         e = e.bin(op, r);
     }
 }
 
 fn parse_product(input: ParseStream, cx: &mut Cx) -> syn::Result<SpecExpr> {
     let mut e = parse_unary(input, cx)?;
+    let mut depth = e.depth();
     loop {
+        let at = input.span();
         let op = if input.peek(Token![*]) {
             input.parse::<Token![*]>()?;
             BinOp::Mul
@@ -362,14 +421,25 @@ fn parse_product(input: ParseStream, cx: &mut Cx) -> syn::Result<SpecExpr> {
             return Ok(e);
         };
         let r = parse_unary(input, cx)?;
+        depth = 1 + depth.max(r.depth());
+        if depth > MAX_EXPR_DEPTH {
+            return Err(too_deep(at));
+        }
         e = e.bin(op, r);
     }
 }
 
 fn parse_unary(input: ParseStream, cx: &mut Cx) -> syn::Result<SpecExpr> {
     if input.peek(Token![-]) {
+        let at = input.span();
         input.parse::<Token![-]>()?;
-        return Ok(SpecExpr::Neg(Box::new(parse_unary(input, cx)?)));
+        cx.nesting += 1;
+        if cx.nesting > MAX_EXPR_DEPTH {
+            return Err(too_deep(at));
+        }
+        let x = parse_unary(input, cx);
+        cx.nesting -= 1;
+        return Ok(SpecExpr::Neg(Box::new(x?)));
     }
     let base = parse_atom(input, cx)?;
     if input.peek(Token![^]) {
@@ -398,7 +468,7 @@ fn parse_atom(input: ParseStream, cx: &mut Cx) -> syn::Result<SpecExpr> {
         return Ok(e);
     }
     if input.peek(LitFloat) || input.peek(LitInt) {
-        return Ok(SpecExpr::Num(parse_number(input, "a number")?));
+        return Ok(SpecExpr::Num(parse_number(input, "a number", None)?));
     }
     if input.peek(Ident) {
         let name: Ident = input.parse()?;
@@ -630,9 +700,14 @@ fn parse_terminal(input: ParseStream, cx: &mut Cx) -> syn::Result<Terminal> {
 
 /// Parses a device expression on its own: exactly the grammar that follows
 /// `network A to B:` in a spec (the tokens of the whole input, with no `;`). Returns the
-/// device and the span of every item its origins number.
-pub fn parse_device_tokens(tokens: TokenStream) -> syn::Result<(Device, Vec<Span>)> {
-    let mut cx = Cx { spans: Vec::new() };
+/// device, the span of every item its origins number and the keyword of every spring,
+/// damper and inerter in the order written.
+pub fn parse_device_tokens(tokens: TokenStream) -> syn::Result<(Device, Vec<Span>, Vec<Span>)> {
+    let mut cx = Cx {
+        spans: Vec::new(),
+        elements: Vec::new(),
+        nesting: 0,
+    };
     let device = (|input: ParseStream| {
         let d = parse_parallel(input, &mut cx)?;
         if !input.is_empty() {
@@ -643,7 +718,7 @@ pub fn parse_device_tokens(tokens: TokenStream) -> syn::Result<(Device, Vec<Span
         Ok(d)
     })
     .parse2(tokens)?;
-    Ok((device, cx.spans))
+    Ok((device, cx.spans, cx.elements))
 }
 
 /// `parallel := series ('|' series)*`, `series := item ('+' item)*`,
@@ -708,6 +783,7 @@ fn parse_device(input: ParseStream, cx: &mut Cx) -> syn::Result<Device> {
         let name: Ident = content.parse()?;
         return Ok(Device::Node(name.to_string(), cx.origin(name.span())));
     }
+    cx.elements.push(key.span());
     let e = parse_expr(&content, cx)?;
     if !content.is_empty() {
         return Err(content.error("unexpected token in device"));

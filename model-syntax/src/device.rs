@@ -31,6 +31,9 @@ pub struct ParsedDevice {
     pub params: Vec<String>,
     /// `locations[origin.0]` is where the item with that origin was written.
     locations: Vec<Location>,
+    /// Where each spring, damper and inerter was written, in the order written (depth
+    /// first, as `model_spec::network::expand` expands them).
+    elements: Vec<Location>,
 }
 
 impl ParsedDevice {
@@ -38,6 +41,11 @@ impl ParsedDevice {
     /// written, if the parser numbered it.
     pub fn location(&self, origin: Origin) -> Option<Location> {
         self.locations.get(origin.0 as usize).copied()
+    }
+
+    /// Where the `k`-th spring, damper or inerter (from 0, in the order written) was written.
+    pub fn element_location(&self, k: usize) -> Option<Location> {
+        self.elements.get(k).copied()
     }
 }
 
@@ -71,7 +79,7 @@ pub fn parse_device(text: &str) -> Result<ParsedDevice, Diagnostic> {
             ),
         ));
     }
-    let (device, spans) = crate::ast::parse_device_tokens(tokens).map_err(|e| {
+    let (device, spans, elements) = crate::ast::parse_device_tokens(tokens).map_err(|e| {
         let mut location = Location::of(e.span());
         if location.line == 0 || e.span().byte_range().is_empty() {
             // The end of the input: point just past the last character.
@@ -86,6 +94,7 @@ pub fn parse_device(text: &str) -> Result<ParsedDevice, Diagnostic> {
         device,
         params,
         locations: spans.into_iter().map(Location::of).collect(),
+        elements: elements.into_iter().map(Location::of).collect(),
     })
 }
 
@@ -229,6 +238,43 @@ mod tests {
         assert!(m.contains("empty"), "{m}");
         let (_, m) = column("spring(k) | ∂");
         assert!(m.contains("tokens"), "{m}");
+    }
+
+    #[test]
+    fn deep_expressions_are_refused_at_their_column_not_a_stack_overflow() {
+        // 20 000 unary minus signs overflowed the stack (exit 134) before the depth guard.
+        let text = format!("spring({}k)", "-".repeat(20_000));
+        let (c, m) = column(&text);
+        assert!(m.contains("nested deeper than 200"), "{m}");
+        assert_eq!(c, 8 + model_spec::spec_expr::MAX_EXPR_DEPTH, "{m}");
+        // A long chain of binary operators builds a tree as deep.
+        let text = format!("damper(c{})", " + c".repeat(20_000));
+        let (_, m) = column(&text);
+        assert!(m.contains("nested deeper than 200"), "{m}");
+    }
+
+    #[test]
+    fn literals_that_are_not_finite_decimals_are_refused_at_their_column() {
+        for (text, col, what) in [
+            ("spring(-1e400)", 9, "not a finite number"),
+            ("spring(0x10)", 8, "not a plain decimal"),
+            ("damper(7400u8)", 8, "not a plain decimal"),
+            ("spring(k) | damper(2.0f64 * c)", 20, "not a plain decimal"),
+        ] {
+            let (c, m) = column(text);
+            assert_eq!(c, col, "{text}: {m}");
+            assert!(m.contains(what), "{text}: {m}");
+        }
+    }
+
+    #[test]
+    fn element_locations_follow_the_text() {
+        let d = parse_device("(spring(k) | inerter(b)) + damper(c)").unwrap();
+        let cols: Vec<usize> = (0..3)
+            .map(|k| d.element_location(k).unwrap().column)
+            .collect();
+        assert_eq!(cols, [2, 14, 28]);
+        assert_eq!(d.element_location(3), None);
     }
 
     #[test]

@@ -52,13 +52,37 @@ pub fn parse_named(text: &str, file: &str) -> Result<ParsedSpec, Diagnostic> {
     })
 }
 
-/// Reads and parses a spec file; diagnostics name it as `path` is written.
+/// The largest spec file read (bytes): real specs are a few kB; the bound keeps an endless
+/// input (`/dev/zero`) from filling memory.
+pub const MAX_SPEC_BYTES: u64 = 4 << 20;
+
+/// Reads and parses a spec file; diagnostics name it as `path` is written. Only a regular
+/// file of at most [`MAX_SPEC_BYTES`] is read: a FIFO would block the open, a device or
+/// directory is no spec.
 pub fn load_file(path: &Path) -> Result<ParsedSpec, Diagnostic> {
+    use std::io::Read;
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| Diagnostic::Io {
+    let io = |source| Diagnostic::Io {
         file: file.clone(),
         source,
-    })?;
+    };
+    let refuse = |why: String| io(std::io::Error::new(std::io::ErrorKind::InvalidInput, why));
+    // Checked before opening: opening a FIFO waits for a writer.
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if !meta.file_type().is_file() {
+        return Err(refuse("not a regular file".to_string()));
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .map_err(io)?
+        .take(MAX_SPEC_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > MAX_SPEC_BYTES {
+        return Err(refuse(format!("larger than {MAX_SPEC_BYTES} bytes")));
+    }
+    let text = String::from_utf8(bytes)
+        .map_err(|_| refuse("stream did not contain valid UTF-8".to_string()))?;
     parse_named(&text, &file)
 }
 

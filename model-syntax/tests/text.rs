@@ -117,3 +117,127 @@ fn a_missing_file_is_named() {
     );
     assert_eq!(d.location(), None::<Location>);
 }
+
+/// A mistake of a spec file reported at its own token (`line:col`), never at the model's name.
+fn at(text: &str) -> (String, String) {
+    let d = err(text);
+    let l = d.location().expect("located");
+    (format!("{}:{}", l.line, l.column), d.message())
+}
+
+#[test]
+fn values_outside_their_domain_are_named_at_their_line_and_column() {
+    // Each of these derived (or derived to a useless model) before the domain rule.
+    let base = "pub struct M;
+params { m = 1.0, k = 4.0, s = 0.3, V = 50.0 }
+coordinates { q }
+";
+    let cases = [
+        ("mass 0.0 on q;\nspring k on q;", "4:1", "mass value 0e0"),
+        (
+            "mass m on q;\nspring -1000.0 on q;",
+            "5:1",
+            "spring value -1e3",
+        ),
+        (
+            "mass m on q;\nmodal q { mass -m, frequency 2.0, damping 0.1 }",
+            "5:17",
+            "modal mass value -1e0",
+        ),
+        (
+            "mass m on q;\nspring k on q;\ntyre a { count -2, relaxation s, speed V, lateral 1.0 at q }",
+            "6:6",
+            "tyre count value -2e0",
+        ),
+        (
+            "mass m on q;\nspring k on q;\ntyre a { count 2, relaxation -s, speed V, lateral 1.0 at q }",
+            "6:31",
+            "tyre relaxation length value -3e-1",
+        ),
+        (
+            "mass m on q;\nspring k on q;\ntyre a { count 1.5, relaxation s, speed V, lateral 1.0 at q }",
+            "6:6",
+            "a positive integer",
+        ),
+        (
+            "mass m on q;\nnetwork q to ground: spring(k) + damper(0.0);",
+            "5:1",
+            "damper value 0e0",
+        ),
+    ];
+    for (elements, want, message) in cases {
+        let (loc, m) = at(&format!("{base}{elements}\n"));
+        assert_eq!(loc, want, "{elements}: {m}");
+        assert!(
+            m.contains(message) && m.contains("domain"),
+            "{elements}: {m}"
+        );
+    }
+}
+
+#[test]
+fn non_finite_defaults_are_named_at_their_own_item() {
+    // Reported at the model's name (1:12) or without a name before.
+    let (loc, m) = at("pub struct Osc;
+params { m = 1.0, k = 4.0, w := k / (m - m) }
+coordinates { x }
+mass m on x;
+spring w on x;
+");
+    assert_eq!(loc, "2:28", "{m}");
+    assert!(m.contains("derived parameter `w` is not finite"), "{m}");
+    let (loc, m) = at(&format!("{OSC}initial {{ x = 1e400 }}\n"));
+    assert_eq!(loc, "7:15", "{m}");
+    assert!(
+        m.contains("`1e400` is not a finite number (an initial value `x`)"),
+        "{m}"
+    );
+    for (lit, col) in [("0x10", 37), ("7400u8", 37)] {
+        let (loc, m) = at(&OSC.replace("k = 8.0", &format!("k = {lit}")));
+        assert_eq!(loc, format!("2:{col}"), "{m}");
+        assert!(m.contains("not a plain decimal"), "{m}");
+    }
+}
+
+#[test]
+fn time_cannot_name_a_node_or_coordinate() {
+    let (_, m) = at(
+        "pub struct M; params { k = 1.0, c = 1.0 } coordinates { q } mass 1.0 on q;
+network q to ground: spring(k) + node(t) + damper(c);",
+    );
+    assert!(m.contains("`t` is time"), "{m}");
+    let (loc, m) =
+        at("pub struct M; params { k = 1.0 } coordinates { t } mass 1.0 on t; spring k on t;");
+    assert_eq!(loc, "1:48", "{m}");
+    assert!(m.contains("`t` is time"), "{m}");
+}
+
+#[test]
+fn deep_unary_minus_in_a_spec_is_refused_not_a_stack_overflow() {
+    let deep = format!(
+        "pub struct Osc; params {{ m = 1.0 }} coordinates {{ x }} mass {}m on x;",
+        "-".repeat(20_000)
+    );
+    let d = parse_spec(&deep).unwrap_err();
+    assert!(d.message().contains("nested deeper than 200"), "{d}");
+}
+
+#[cfg(unix)]
+#[test]
+fn a_fifo_or_a_directory_is_refused_without_blocking() {
+    // A FIFO blocked the open forever before the regular-file check.
+    let dir = std::env::temp_dir().join(format!("shimmy-text-fifo-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let fifo = dir.join("spec.fifo");
+    let _ = std::fs::remove_file(&fifo);
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+    if made.is_ok_and(|s| s.success()) {
+        let d = model_syntax::load_file(&fifo).unwrap_err();
+        assert!(d.to_string().contains("not a regular file"), "{d}");
+    }
+    let d = model_syntax::load_file(&dir).unwrap_err();
+    assert!(d.to_string().contains("not a regular file"), "{d}");
+    let d = model_syntax::load_file(std::path::Path::new("/dev/zero")).unwrap_err();
+    assert!(d.to_string().contains("not a regular file"), "{d}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
