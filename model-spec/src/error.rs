@@ -199,6 +199,9 @@ pub enum SpecError {
         domain: Domain,
         /// Where its expression (or the element) was written.
         origin: Origin,
+        /// For an element of a network: its index among the network's springs, dampers and
+        /// inerters ([`crate::domain::DomainCheck::device_part`]).
+        device_part: Option<usize>,
     },
     /// A derived parameter is not finite at the defaults.
     #[error("derived parameter `{name}` is not finite at the defaults ({value})")]

@@ -628,6 +628,7 @@ impl System {
                 value,
                 domain: c.domain,
                 origin: c.origin,
+                device_part: c.device_part,
             }),
             None => Ok(()),
         }

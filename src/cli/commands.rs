@@ -17,8 +17,8 @@
 use super::model_commands::{diverging_wording, simulate_model};
 pub use super::options::{CliError, experiment, gear_params, layout_device};
 use super::options::{
-    apply_param_args, check_step_budget, check_vary, checked_layout_model, layout_base,
-    layout_model, min_damping, second_peak_bound, t_settle_max,
+    apply_param_args, check_step_budget, checked_layout_model, layout_base, layout_model,
+    min_damping, second_peak_bound, t_settle_max,
 };
 pub use super::output::num;
 use super::output::{
@@ -410,7 +410,7 @@ fn optimise_device_expr(a: &OptimiseArgs, expr: &str, out: &mut dyn Write) -> Re
             })
             .collect()
     } else {
-        check_vary(&a.vary, &m)?
+        super::options::check_device_vary(&a.vary, &m)?
     };
     let r = device_opt::optimise_model(&m, &vary, &exp, &settings)?;
     // Every device parameter: the varied ones at the optimum, the others as set.

@@ -304,6 +304,31 @@ pub fn check_vary(vary: &[Vary], m: &dyn GearModel) -> Result<Vec<Vary>, CliErro
     Ok(vary.to_vec())
 }
 
+/// Checks the names of `--vary NAME=LO:HI` against the device parameters of a run-time
+/// device: the gear's own parameters are fixed (a device may not name them), so varying one
+/// would optimise the gear and report the device unchanged.
+pub fn check_device_vary(
+    vary: &[Vary],
+    m: &crate::gear::runtime::RuntimeGear,
+) -> Result<Vec<Vary>, CliError> {
+    let params = m.device_params();
+    for v in vary {
+        if !params.contains(&v.name) {
+            let hint = model_spec::suggest::did_you_mean(&model_spec::suggest::suggest(
+                &v.name,
+                params.iter().map(String::as_str),
+            ));
+            return Err(CliError::Usage(format!(
+                "--vary '{}' is not a parameter of the device '{}' (its parameters: {}){hint}",
+                v.name,
+                m.expression(),
+                params.join(", ")
+            )));
+        }
+    }
+    Ok(vary.to_vec())
+}
+
 /// Sets `model`'s parameters from `--params FILE` and the `--set`s, in that order (every name
 /// must be one of the model's), then refuses values whose state matrix cannot be formed or is
 /// out of the computable range, naming the parameters responsible against the model's values

@@ -39,6 +39,19 @@ pub enum ModelError {
         /// What failed.
         why: String,
     },
+    /// An element's value is outside its element's domain at these parameters
+    /// (`model_spec::domain`).
+    #[error("{at}: {what} value {value:e} is outside its domain: a {what} must be {domain}")]
+    OutOfDomain {
+        /// Where the element is written (a device's column, a spec file's line:col).
+        at: String,
+        /// The element or field (`spring`, `modal mass`, ...).
+        what: &'static str,
+        /// Its value at these parameters.
+        value: f64,
+        /// Its domain.
+        domain: model_spec::domain::Domain,
+    },
     /// More states than the static-size dispatch covers.
     #[error("the model has {0} states; at most {MAX_STATES} are supported")]
     TooManyStates(usize),

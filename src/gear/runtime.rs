@@ -21,7 +21,7 @@ use model_spec::runtime::{Bound, ParamError, check_bounded};
 use model_spec::sensitivity::StateMatrixDerivative;
 use model_spec::spec::Spec;
 use model_spec::{Reduced, SpecError};
-use model_syntax::{Diagnostic, ParsedDevice};
+use model_syntax::{Diagnostic, Location, ParsedDevice};
 use std::cell::OnceCell;
 use std::rc::Rc;
 
@@ -44,6 +44,27 @@ pub enum RuntimeGearError {
     /// The device uses a name that is one of the gear's coordinates or states.
     #[error("device parameter '{0}' is a coordinate or state of the gear, not a parameter")]
     ReservedName(String),
+    /// The device uses a name that is one of the gear's own parameters (it would vary the
+    /// gear, not the device).
+    #[error("device expression, {}: device parameter `{name}` is a parameter of the gear; choose another name", column_text(*.at))]
+    GearParamName {
+        /// The name.
+        name: String,
+        /// Where it is first written in the expression.
+        at: Option<Location>,
+    },
+    /// An element's value is outside its domain at the defaults (`model_spec::domain`).
+    #[error("device expression, {}: {what} value {value:e} is outside its domain: a {what} must be {domain}", column_text(*.at))]
+    Domain {
+        /// Where the element is written in the expression.
+        at: Option<Location>,
+        /// The element (`spring`, `damper`, `inerter`).
+        what: &'static str,
+        /// Its value at the defaults.
+        value: f64,
+        /// Its domain.
+        domain: model_spec::domain::Domain,
+    },
     /// The gear's spec with this device does not parse (a `node(..)` marker in the wrong
     /// place, or a name the spec language reserves).
     #[error("the gear with device '{expression}' does not parse: {source}")]
@@ -67,6 +88,15 @@ pub enum RuntimeGearError {
     /// The defaults do not give a state matrix.
     #[error(transparent)]
     Model(#[from] ModelError),
+}
+
+/// `column C` (`line L, column C` past the first line) of a device expression.
+fn column_text(at: Option<Location>) -> String {
+    match at {
+        Some(Location { line: 1, column }) => format!("column {column}"),
+        Some(Location { line, column }) => format!("line {line}, column {column}"),
+        None => "at an element".to_string(),
+    }
 }
 
 /// The default value of a device parameter first used by an element of kind `kind`: the
@@ -142,8 +172,9 @@ pub fn fokker_spec_with(name: &str, device_params: &str, device: &str) -> Result
     Ok(model_syntax::parse_named(&text, "fokker100-device.shimmy")?.spec)
 }
 
-/// The Fokker 100 spec with a parsed device between ε and the ground. Device parameters that
-/// are not gear parameters are declared with [`device_default`] and [`device_bound`].
+/// The Fokker 100 spec with a parsed device between ε and the ground. Device parameters are
+/// declared with [`device_default`] and [`device_bound`]; a name of the gear's own
+/// parameters is refused (the device would otherwise vary the gear's structure).
 pub fn fokker_spec(device: &ParsedDevice) -> Result<Spec, RuntimeGearError> {
     let gear_names: Vec<&str> = Fokker100S1Params::PARAM_NAMES
         .iter()
@@ -158,7 +189,10 @@ pub fn fokker_spec(device: &ParsedDevice) -> Result<Spec, RuntimeGearError> {
             return Err(RuntimeGearError::ReservedName(name));
         }
         if gear_names.contains(&name.as_str()) {
-            continue;
+            return Err(RuntimeGearError::GearParamName {
+                at: first_location(device, &name),
+                name,
+            });
         }
         let bound = match device_bound(&kind) {
             Bound::Positive => "positive",
@@ -177,6 +211,31 @@ pub fn fokker_spec(device: &ParsedDevice) -> Result<Spec, RuntimeGearError> {
     })
 }
 
+/// Where `name` is first written in the device expression.
+fn first_location(device: &ParsedDevice, name: &str) -> Option<Location> {
+    let mut at = None;
+    visit_exprs(&device.device, &mut |e| {
+        e.names(&mut |n, o| {
+            if n == name && at.is_none() {
+                at = device.location(o);
+            }
+        })
+    });
+    at
+}
+
+fn visit_exprs(d: &Device, f: &mut impl FnMut(&model_spec::spec::SpecExpr)) {
+    match d {
+        Device::Spring(e) | Device::Damper(e) | Device::Inerter(e) => f(e),
+        Device::Series(v) | Device::Parallel(v) => v.iter().for_each(|x| visit_exprs(x, f)),
+        Device::Node(..) => {}
+    }
+}
+
+/// The gear's network is `spring(k_psi) + node(eps) + (DEVICE)`: the device's k-th element
+/// is the network's part k + 1.
+const GEAR_PARTS_BEFORE_DEVICE: usize = 1;
+
 /// The Fokker 100 gear with a device given at run time.
 #[derive(Debug, Clone)]
 pub struct RuntimeGear {
@@ -185,6 +244,8 @@ pub struct RuntimeGear {
     reduced: Rc<Reduced>,
     params: DerivedValues,
     derivatives: DerivativeCache,
+    /// Where each of `reduced.system.domains` is written, for messages.
+    domain_sites: Rc<Vec<String>>,
 }
 
 impl RuntimeGear {
@@ -193,9 +254,27 @@ impl RuntimeGear {
     pub fn new(expression: &str) -> Result<Self, RuntimeGearError> {
         let device = model_syntax::parse_device(expression).map_err(RuntimeGearError::Syntax)?;
         let spec = fokker_spec(&device)?;
-        let reduced = model_spec::derive(&spec).map_err(|source| RuntimeGearError::Derive {
-            expression: expression.to_string(),
-            source,
+        let part_at = |part: Option<usize>| {
+            part.and_then(|k| k.checked_sub(GEAR_PARTS_BEFORE_DEVICE))
+                .and_then(|k| device.element_location(k))
+        };
+        let reduced = model_spec::derive(&spec).map_err(|source| match source {
+            SpecError::OutOfDomain {
+                what,
+                value,
+                domain,
+                device_part,
+                ..
+            } => RuntimeGearError::Domain {
+                at: part_at(device_part),
+                what,
+                value,
+                domain,
+            },
+            source => RuntimeGearError::Derive {
+                expression: expression.to_string(),
+                source,
+            },
         })?;
         if !reduced.is_linear() {
             return Err(RuntimeGearError::NotLinear(expression.to_string()));
@@ -216,6 +295,17 @@ impl RuntimeGear {
                 values: reduced.system.defaults(),
             },
             derivatives: DerivativeCache::new(reduced.system.n_base),
+            domain_sites: Rc::new(
+                reduced
+                    .system
+                    .domains
+                    .iter()
+                    .map(|c| match part_at(c.device_part) {
+                        Some(at) => format!("device expression, {}", column_text(Some(at))),
+                        None => "the gear".to_string(),
+                    })
+                    .collect(),
+            ),
             reduced: Rc::new(reduced),
         };
         gear.state_matrix()?;
@@ -252,7 +342,18 @@ impl GearModel for RuntimeGear {
         if !self.params.names.iter().any(|n| n == name) {
             return Err(unknown_param(self, name));
         }
-        self.params.set(name, value)
+        self.params.set_checked(
+            &[(name.to_string(), value)],
+            &self.reduced,
+            &self.domain_sites,
+        )
+    }
+    fn set_all(&mut self, values: &[(String, f64)]) -> Result<(), ModelError> {
+        if let Some((n, _)) = values.iter().find(|(n, _)| !self.params.names.contains(n)) {
+            return Err(unknown_param(self, n));
+        }
+        self.params
+            .set_checked(values, &self.reduced, &self.domain_sites)
     }
     fn state_names(&self) -> Vec<String> {
         self.reduced.state_names()
@@ -311,6 +412,50 @@ impl DerivedValues {
         check_bounded(name, value, self.bounds[i])?;
         self.values[i] = value;
         Ok(())
+    }
+
+    /// Sets every `(name, value)` (names the caller has checked), each within its declared
+    /// bound, then checks every element value of `reduced` against its domain
+    /// (`model_spec::domain`, the one rule) at the new values; `sites[i]` says where the
+    /// i-th element value is written. On any failure nothing changes.
+    pub fn set_checked(
+        &mut self,
+        values: &[(String, f64)],
+        reduced: &Reduced,
+        sites: &[String],
+    ) -> Result<(), ModelError> {
+        let before = self.values.clone();
+        let result = values
+            .iter()
+            .try_for_each(|(n, v)| self.set(n, *v))
+            .and_then(|()| check_domains(reduced, &self.values, sites));
+        if result.is_err() {
+            self.values = before;
+        }
+        result
+    }
+}
+
+/// Every element value of `reduced` at the base parameter values `values` against its
+/// domain; the first outside it is an error at `sites[i]`.
+pub fn check_domains(
+    reduced: &Reduced,
+    values: &[f64],
+    sites: &[String],
+) -> Result<(), ModelError> {
+    let all = reduced.system.param_values(values);
+    let checks = &reduced.system.domains;
+    match model_spec::domain::first_violation(checks, &all) {
+        None => Ok(()),
+        Some((c, value)) => {
+            let i = checks.iter().position(|x| std::ptr::eq(x, c)).unwrap_or(0);
+            Err(ModelError::OutOfDomain {
+                at: sites.get(i).cloned().unwrap_or_default(),
+                what: c.what,
+                value,
+                domain: c.domain,
+            })
+        }
     }
 }
 

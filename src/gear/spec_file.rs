@@ -83,6 +83,8 @@ pub struct SpecFileGear {
     derivatives: DerivativeCache,
     output: String,
     output_state: usize,
+    /// `FILE:line:col` of each of `reduced.system.domains`, for messages.
+    domain_sites: Rc<Vec<String>>,
 }
 
 impl SpecFileGear {
@@ -129,7 +131,17 @@ impl SpecFileGear {
                 coordinates: states,
             });
         };
+        let domain_sites = reduced
+            .system
+            .domains
+            .iter()
+            .map(|c| {
+                let at = parsed.location(c.origin);
+                format!("{file}:{}:{}", at.line, at.column)
+            })
+            .collect();
         let gear = SpecFileGear {
+            domain_sites: Rc::new(domain_sites),
             model_name: parsed.spec.name.clone(),
             params: DerivedValues {
                 names: parsed.spec.params.iter().map(|p| p.name.clone()).collect(),
@@ -177,7 +189,18 @@ impl GearModel for SpecFileGear {
         if !self.params.names.iter().any(|n| n == name) {
             return Err(unknown_param(self, name));
         }
-        self.params.set(name, value)
+        self.params.set_checked(
+            &[(name.to_string(), value)],
+            &self.reduced,
+            &self.domain_sites,
+        )
+    }
+    fn set_all(&mut self, values: &[(String, f64)]) -> Result<(), ModelError> {
+        if let Some((n, _)) = values.iter().find(|(n, _)| !self.params.names.contains(n)) {
+            return Err(unknown_param(self, n));
+        }
+        self.params
+            .set_checked(values, &self.reduced, &self.domain_sites)
     }
     fn state_names(&self) -> Vec<String> {
         self.reduced.state_names()
