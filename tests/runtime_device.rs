@@ -353,7 +353,12 @@ fn cli_errors_are_one_line_naming_the_item() {
         ),
         (
             vec!["optimise", "--device", S1, "--vary", "q=1:2"],
-            "unknown parameter `q`",
+            "--vary 'q' is not a parameter of the device",
+        ),
+        // A gear parameter is not the device's to vary (it optimised k_psi before, issue 21).
+        (
+            vec!["optimise", "--device", S1, "--vary", "k_psi=1e3:1e8"],
+            "--vary 'k_psi' is not a parameter of the device 'spring(k) | damper(c)' (its parameters: k, c)",
         ),
         (
             vec!["optimise", "--device", S1, "--vary", "c=5:1"],
@@ -373,4 +378,144 @@ fn cli_errors_are_one_line_naming_the_item() {
             "{args:?}: {err}"
         );
     }
+}
+
+#[test]
+fn element_values_outside_their_domain_and_gear_names_are_refused_at_their_column() {
+    // Each of these ran with exit 0 before (issue 21: psi_peak 167 996 rad for damper(-c), a
+    // rigid spring for -1e400, the gear's own k_psi varied, `spring(V)` hanging).
+    for (device, needle) in [
+        (
+            "damper(-c)",
+            "device expression, column 1: damper value -7.4e3 is outside its domain: a damper must be positive (> 0)",
+        ),
+        (
+            "spring(-1000) | damper(c)",
+            "device expression, column 1: spring value -1e3 is outside its domain: a spring must be nonnegative (>= 0)",
+        ),
+        (
+            "spring(-1e400)",
+            "device expression, column 9: `1e400` is not a finite number",
+        ),
+        (
+            "spring(k) | damper(0)",
+            "device expression, column 13: damper value 0e0 is outside its domain",
+        ),
+        (
+            "spring(k) | damper(0x10)",
+            "device expression, column 20: `0x10` is not a plain decimal",
+        ),
+        (
+            "spring(7400u8) | damper(c)",
+            "device expression, column 8: `7400u8` is not a plain decimal",
+        ),
+        (
+            "spring(k_psi) | damper(c)",
+            "device expression, column 8: device parameter `k_psi` is a parameter of the gear; choose another name",
+        ),
+        (
+            "spring(V)",
+            "device parameter `V` is a parameter of the gear",
+        ),
+        ("spring(k) + node(t) + damper(c)", "`t` is time"),
+    ] {
+        let o = shimmy(&["simulate", "--device", device]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{device}: {err}");
+        assert!(
+            err.contains(needle) && err.lines().count() == 1,
+            "{device}: {err}"
+        );
+    }
+    // The rule holds whenever values change: an expression pushed out of its domain by --set.
+    let o = shimmy(&[
+        "simulate",
+        "--device",
+        "spring(k) | damper(c - 7000)",
+        "--set",
+        "c=6000",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("device expression, column 13: damper value -1e3 is outside its domain"),
+        "{err}"
+    );
+    // ... and on the model itself, which is left unchanged by the refused set.
+    let mut m = RuntimeGear::new("spring(k) | damper(c - 7000)").unwrap();
+    assert!(m.set("c", 6000.0).is_err());
+    assert_eq!(m.get("c"), Some(7400.0));
+    assert!(m.set("c", 7100.0).is_ok());
+}
+
+#[test]
+fn twenty_thousand_minus_signs_are_an_error_not_a_crash() {
+    // Exit 134 (stack overflow) before the depth guard.
+    let device = format!("spring({}k) | damper(c)", "-".repeat(20_000));
+    let o = shimmy(&["simulate", "--device", &device]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("expression nested deeper than 200 levels"),
+        "{err}"
+    );
+}
+
+/// max Re λ of `m` at speed `v` without its eigenvalue of least modulus, by nalgebra's Schur
+/// form of the unbalanced state matrix (not the solver's balanced eigenvalue path), and that
+/// least modulus relative to the spectral radius.
+fn independent_max_re_without_the_zero(m: &RuntimeGear, v: f64) -> (f64, f64) {
+    let mut m = m.clone();
+    m.set("V", v).unwrap();
+    let mut ev: Vec<nalgebra::Complex<f64>> = m
+        .state_matrix()
+        .unwrap()
+        .complex_eigenvalues()
+        .iter()
+        .copied()
+        .collect();
+    ev.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
+    let rho = ev.last().unwrap().norm();
+    let zero = ev.remove(0).norm() / rho;
+    (
+        ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max),
+        zero,
+    )
+}
+
+#[test]
+fn a_neutral_mode_is_not_read_as_crossings_and_the_real_boundary_is_found() {
+    // `damper(c) + inerter(b)`: the node between them is a free coordinate (its position
+    // enters no equation), a zero eigenvalue at every speed. Its round-off sign read as 6 986
+    // "crossings", a critical speed of 31.114 m/s and a scan stopped at 31 m/s (issue 21).
+    let m = RuntimeGear::new("damper(c) + inerter(b)").unwrap();
+    let scan = shimmy::study::stability::stability_scan_of(&m, (1.0, 150.0)).unwrap();
+    assert!(scan.complete, "{}", scan.status);
+    assert_eq!(scan.neutral_modes, 1, "{}", scan.status);
+    assert!(
+        scan.status
+            .contains("neutral mode (zero eigenvalue) present"),
+        "{}",
+        scan.status
+    );
+    assert_eq!(scan.crossings.len(), 1, "{:?}", scan.crossings);
+    let c = scan.crossings[0];
+    // The boundary the issue bracketed by hand: 31.010-31.015 m/s; the gear is unstable below.
+    assert!(
+        (31.010..31.015).contains(&c.speed) && !c.becomes_unstable,
+        "{c:?}"
+    );
+    // Independently (nalgebra, unbalanced): the zero is a zero at every speed tried (far below
+    // the scan's 1e-7 relative tolerance), and the other modes change sign across the crossing
+    // found (0.005 m/s either side: the brackets the issue gives, well above round-off).
+    for v in [1.0, 31.0, 150.0] {
+        let (_, zero) = independent_max_re_without_the_zero(&m, v);
+        assert!(zero < 1e-12, "V = {v}: |lambda_min| / rho = {zero:e}");
+    }
+    let (below, _) = independent_max_re_without_the_zero(&m, c.speed - 0.005);
+    let (above, _) = independent_max_re_without_the_zero(&m, c.speed + 0.005);
+    assert!(
+        below > 0.0 && above < 0.0,
+        "below {below:e}, above {above:e}"
+    );
 }

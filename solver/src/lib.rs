@@ -76,7 +76,8 @@ pub use modal::{
 pub use model::{LinearModel, OdeModel, StateNames};
 pub use poly::OutputSegment;
 pub use scan::{
-    Crossing, ScanSettings, ScanStatus, Spacing, StabilityInterval, StabilityScan, scan_stability,
+    Crossing, NEUTRAL_TOLERANCE, ScanSettings, ScanStatus, Spacing, StabilityInterval,
+    StabilityScan, near_zero_count, scan_stability, without_neutral,
 };
 pub use stability::{
     CriticalSpeed, CriticalSpeedSettings, CriticalSpeedStatus, Mode, StabilityMap, critical_speed,

@@ -47,6 +47,21 @@
 //! the test even at the resolution τ/16 (a near-tangency of g to zero) are not assumed: they
 //! are listed in [`StabilityScan::unresolved`] and mark their interval as not certified.
 //!
+//! ## Neutral modes
+//! An eigenvalue that is zero at every speed — a free coordinate, e.g. the node between
+//! `damper(c) + inerter(b)`, whose position no equation depends on — has no sign: round-off
+//! makes its computed real part flip between about ±1e-15, which would read as thousands of
+//! crossings and defeat the step control. Such a mode is **neutral**: an eigenvalue λ with
+//! |λ| ≤ [`NEUTRAL_TOLERANCE`] · ρ (ρ the spectral radius of A(p), the spectrum's scale) is
+//! near zero, and the neutral count k₀ is the least number of near-zero eigenvalues over the
+//! initial samples (a mode that moves with p is near zero at one sample at most, a structural
+//! zero at all). At every sample the k₀ eigenvalues of least modulus are left out of g and of
+//! the step control; the scan reports k₀ ([`StabilityScan::neutral_modes`]), and its stable
+//! intervals are then stable apart from those modes (marginally stable as a whole). The
+//! tolerance 1e-7 is above the round-off of a simple zero (≈ 1e-16 ρ) and of a double one
+//! (≈ √ε ρ ≈ 1.5e-8 ρ), and a mode below it at every sample has a time constant above
+//! 10⁷ / ρ — far beyond any window of interest.
+//!
 //! ## Bounded work
 //! At most `max_evaluations` spectra are computed outside Brent (default 20 000), plus at most
 //! `brent_iterations + 2` per crossing; reaching the cap is the status
@@ -61,6 +76,34 @@ use nalgebra::{Complex, SMatrix};
 
 use crate::error::SolverError;
 use crate::stability::{BrentOutcome, CriticalSpeedSettings, brent, eigenvalues};
+
+/// An eigenvalue λ of A with |λ| ≤ `NEUTRAL_TOLERANCE` · ρ(A) is near zero (see the module
+/// docs, *Neutral modes*).
+pub const NEUTRAL_TOLERANCE: f64 = 1e-7;
+
+/// The number of eigenvalues of `spec` near zero relative to its spectral radius.
+pub fn near_zero_count(spec: &[Complex<f64>]) -> usize {
+    let rho = spec.iter().map(|z| z.norm()).fold(0.0, f64::max);
+    spec.iter()
+        .filter(|z| z.norm() <= NEUTRAL_TOLERANCE * rho)
+        .count()
+}
+
+/// `spec` without its `neutral` eigenvalues of least modulus (the neutral modes), in the
+/// order given.
+pub fn without_neutral(spec: &[Complex<f64>], neutral: usize) -> Vec<Complex<f64>> {
+    if neutral == 0 {
+        return spec.to_vec();
+    }
+    let mut by_size: Vec<usize> = (0..spec.len()).collect();
+    by_size.sort_by(|&i, &j| spec[i].norm().total_cmp(&spec[j].norm()));
+    let drop = &by_size[..neutral.min(spec.len())];
+    spec.iter()
+        .enumerate()
+        .filter(|(i, _)| !drop.contains(i))
+        .map(|(_, z)| *z)
+        .collect()
+}
 
 /// How the initial samples are spaced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -320,6 +363,8 @@ pub struct StabilityScan {
     /// (p, g(p)) at lo and at the right end of every accepted sub-interval, in increasing p
     /// (g in 1/s); Brent's evaluations are not included.
     pub samples: Vec<(f64, f64)>,
+    /// The neutral modes (eigenvalues zero at every sample) left out of g (module docs).
+    pub neutral_modes: usize,
 }
 
 impl StabilityScan {
@@ -434,23 +479,6 @@ where
     let zeta = settings.min_damping_ratio;
     let theta = settings.step_fraction;
     let evaluations = Cell::new(0usize);
-    let spectrum = |p: f64| -> Result<Sample, SolverError> {
-        evaluations.set(evaluations.get() + 1);
-        let spec = eigenvalues(&a_of(p))?;
-        let g = spec
-            .iter()
-            .map(|&z| signed_distance(z, zeta))
-            .fold(f64::NEG_INFINITY, f64::max);
-        Ok(Sample { p, g, spec })
-    };
-    let g_only = |p: f64| spectrum(p).map(|s| s.g);
-    let brent_settings =
-        CriticalSpeedSettings::new(2, settings.tolerance, settings.brent_iterations)?;
-    let tol_abs =
-        |p: f64| 2.0 * f64::EPSILON * p.abs() + 0.5 * settings.tolerance * p.abs().max(1.0);
-    let midpoint = |a: f64, b: f64| {
-        if log { (a * b).sqrt() } else { 0.5 * (a + b) }
-    };
     let n = settings.initial_samples;
     let grid: Vec<f64> = (0..n)
         .map(|i| {
@@ -463,22 +491,57 @@ where
             }
         })
         .collect();
+    let raw = |p: f64| {
+        evaluations.set(evaluations.get() + 1);
+        eigenvalues(&a_of(p))
+    };
+    // The initial samples first (within the cap, which is at least their number): the neutral
+    // count is the least number of near-zero eigenvalues over them.
+    let initial: Vec<Result<Vec<Complex<f64>>, SolverError>> =
+        grid.iter().map(|&p| raw(p)).collect();
+    let neutral = initial
+        .iter()
+        .filter_map(|r| r.as_ref().ok())
+        .map(|s| near_zero_count(s))
+        .min()
+        .unwrap_or(0);
+    let sample = |p: f64, all: Vec<Complex<f64>>| {
+        let spec = without_neutral(&all, neutral);
+        let g = spec
+            .iter()
+            .map(|&z| signed_distance(z, zeta))
+            .fold(f64::NEG_INFINITY, f64::max);
+        Sample { p, g, spec }
+    };
+    let spectrum = |p: f64| -> Result<Sample, SolverError> { raw(p).map(|s| sample(p, s)) };
+    let mut initial = grid
+        .iter()
+        .zip(initial)
+        .map(|(&p, r)| r.map(|s| sample(p, s)));
+    let g_only = |p: f64| spectrum(p).map(|s| s.g);
+    let brent_settings =
+        CriticalSpeedSettings::new(2, settings.tolerance, settings.brent_iterations)?;
+    let tol_abs =
+        |p: f64| 2.0 * f64::EPSILON * p.abs() + 0.5 * settings.tolerance * p.abs().max(1.0);
+    let midpoint = |a: f64, b: f64| {
+        if log { (a * b).sqrt() } else { 0.5 * (a + b) }
+    };
 
-    let mut out = Collector::new(lo, hi);
+    let mut out = Collector::new(lo, hi, neutral);
     let unusable = |at: f64, covered_to: f64, error| ScanStatus::MatrixUnusable {
         at,
         covered_to,
         error,
     };
-    let mut left = match spectrum(lo) {
+    let mut left = match initial.next().expect("at least two initial samples") {
         Ok(s) => s,
         Err(e) => return Ok(out.finish(unusable(lo, lo, e), evaluations.get(), None)),
     };
     let first_stable = left.g < 0.0;
     out.samples.push((left.p, left.g));
     let mut stack: Vec<Work> = Vec::new();
-    for &p in &grid[1..] {
-        let right = match spectrum(p) {
+    for (&p, right) in grid[1..].iter().zip(initial) {
+        let right = match right {
             Ok(s) => s,
             Err(e) => {
                 let status = unusable(p, left.p, e);
@@ -586,15 +649,17 @@ struct Collector {
     crossings: Vec<Crossing>,
     unresolved: Vec<(f64, f64)>,
     samples: Vec<(f64, f64)>,
+    neutral_modes: usize,
 }
 
 impl Collector {
-    fn new(lo: f64, hi: f64) -> Self {
+    fn new(lo: f64, hi: f64, neutral_modes: usize) -> Self {
         Self {
             range: (lo, hi),
             crossings: Vec::new(),
             unresolved: Vec::new(),
             samples: Vec::new(),
+            neutral_modes,
         }
     }
 
@@ -645,6 +710,7 @@ impl Collector {
             status,
             evaluations,
             samples: self.samples,
+            neutral_modes: self.neutral_modes,
         }
     }
 }

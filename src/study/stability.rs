@@ -35,6 +35,10 @@ pub struct StabilityScan {
     pub crossings: Vec<CrossingSummary>,
     /// False if the scan was cut short or a sub-interval could not be certified (see `status`).
     pub complete: bool,
+    /// Neutral modes: eigenvalues zero at every speed (a free coordinate of the device), left
+    /// out of the verdict (`solver::scan`, *Neutral modes*); the intervals then judge the
+    /// other modes.
+    pub neutral_modes: usize,
     /// Eigenvalues [re, im] at the nominal speed.
     pub eigenvalues: Vec<[f64; 2]>,
     /// The modes at the nominal speed (one per real eigenvalue or conjugate pair), least
@@ -248,6 +252,7 @@ fn scan_with<const N: usize>(
         .map(|c| c.speed);
     let complete = search.is_complete() && search.unresolved.is_empty();
     let status = scan_status(&search, margin);
+    let neutral = search.neutral_modes;
     let samples: Vec<(f64, f64)> = search.samples.clone();
     let search = SpeedSamples {
         scan: samples,
@@ -256,7 +261,13 @@ fn scan_with<const N: usize>(
     };
     let mut min_damping_ratio = Vec::new();
     for &(v, _) in &search.scan {
-        min_damping_ratio.push(stability::min_damping_ratio(&a_at(v))?);
+        // The neutral modes' damping ratio is round-off (±1 or 0): left out, as in the scan.
+        let spec = solver::without_neutral(&stability::eigenvalues(&a_at(v))?, neutral);
+        min_damping_ratio.push(
+            spec.iter()
+                .map(|&z| stability::Mode::from_eigenvalue(z).damping_ratio)
+                .fold(f64::INFINITY, f64::min),
+        );
     }
     let eigenvalues = stability::eigenvalues(nominal)?
         .iter()
@@ -280,7 +291,14 @@ fn scan_with<const N: usize>(
                 if margin == 0.0 {
                     g
                 } else {
-                    stability::max_real_part(&a_at(v)).unwrap_or(f64::NAN)
+                    stability::eigenvalues(&a_at(v))
+                        .map(|s| {
+                            solver::without_neutral(&s, neutral)
+                                .iter()
+                                .map(|z| z.re)
+                                .fold(f64::NEG_INFINITY, f64::max)
+                        })
+                        .unwrap_or(f64::NAN)
                 }
             })
             .collect(),
@@ -292,6 +310,7 @@ fn scan_with<const N: usize>(
         unstable_intervals: search.unstable_intervals,
         crossings,
         complete,
+        neutral_modes: neutral,
         eigenvalues,
         modes,
     })
@@ -331,6 +350,15 @@ fn scan_status(scan: &solver::StabilityScan, margin: f64) -> String {
         })
         .collect();
     let mut s = parts.join("; ");
+    match scan.neutral_modes {
+        0 => {}
+        1 => s.push_str(
+            "; neutral mode (zero eigenvalue) present at every speed: the device has a free coordinate (left out of the verdict)",
+        ),
+        k => s.push_str(&format!(
+            "; {k} neutral modes (zero eigenvalues) present at every speed: the device has a free coordinate (left out of the verdict)"
+        )),
+    }
     if scan.status != ScanStatus::Complete {
         s.push_str(&format!("; {}", scan.status));
     }
