@@ -222,6 +222,28 @@ fn the_evaluation_cap_is_a_status() {
 }
 
 /// Brute force: g at `n` log-spaced speeds; the sign changes between neighbours.
+/// A structural zero eigenvalue beside the pair of s² − (p − 1) s + 1, hidden by a dense
+/// similarity so that round-off gives the zero a sign: stable for p < 1, unstable above.
+fn zero_beside_a_pair(p: f64) -> SMatrix<f64, 3, 3> {
+    let d = SMatrix::<f64, 3, 3>::new(0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, p - 1.0);
+    let t = SMatrix::<f64, 3, 3>::new(1.0, 2.0, 0.0, 0.0, 1.0, 3.0, 1.0, 0.0, 1.0);
+    t * d * t.try_inverse().expect("det T = 7")
+}
+
+#[test]
+fn a_neutral_mode_is_left_out_and_the_real_crossing_found() {
+    let scan = scan_stability(zero_beside_a_pair, 0.0, 2.0, &ScanSettings::default()).unwrap();
+    assert!(scan.is_complete(), "{}", scan.status);
+    assert_eq!(scan.neutral_modes, 1);
+    // The pair crosses at p = 1 exactly (its trace p − 1 vanishes there).
+    assert_crossings(&scan, &[(1.0, true)]);
+    // A mode that only passes through zero is not neutral: λ = p − 1 on its own.
+    let moving = |p: f64| SMatrix::<f64, 1, 1>::new(p - 1.0);
+    let scan = scan_stability(moving, 0.0, 2.0, &ScanSettings::default()).unwrap();
+    assert_eq!(scan.neutral_modes, 0);
+    assert_crossings(&scan, &[(1.0, true)]);
+}
+
 fn brute_force_sign_changes(f: impl Fn(f64) -> SMatrix<f64, 8, 8>, n: usize) -> Vec<(f64, f64)> {
     let (lo, hi) = (1.0f64, 1e4f64);
     let p = |i: usize| (lo.ln() + (hi.ln() - lo.ln()) * i as f64 / (n - 1) as f64).exp();
