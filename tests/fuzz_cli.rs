@@ -994,6 +994,139 @@ fn fuzz_device_expressions() {
     fuzz("device_expressions", 100, device_case());
 }
 
+// --- Issue 21: hostile element values and names, and spec files with non-finite defaults or
+// values outside their domains. Each case must be refused (exit 2, one `error:` line, the
+// generic checks of `check`) with a message containing the case's needle.
+
+/// A device each of whose cases must be refused, with the words the error must contain:
+/// negative, zero and non-finite literals, suffixed or radix literals, a gear parameter's
+/// name, a value outside its element's domain through a name, and deep unary nesting.
+fn hostile_device() -> impl Strategy<Value = (String, &'static str)> {
+    let element = || prop::sample::select(vec!["spring", "damper", "inerter"]);
+    let gear = prop::sample::select(vec!["k_psi", "V", "sigma", "I_psi_tot", "c_psi", "r", "m1"]);
+    let literal = prop::sample::select(vec!["0x10", "7400u8", "1.5f64", "0b101", "12i32", "0o7"]);
+    prop_oneof![
+        (element(), 1e-3f64..1e6)
+            .prop_map(|(e, v)| (format!("spring(k) | {e}(-{v:.4})"), "outside its domain")),
+        (element(), 0usize..50)
+            .prop_map(|(e, k)| (format!("{e}(-x{k}) | damper(c)"), "outside its domain")),
+        prop::sample::select(vec!["damper", "inerter"])
+            .prop_map(|e| (format!("spring(k) + {e}(0)"), "outside its domain")),
+        (element(), 309i32..5000, any::<bool>()).prop_map(|(e, x, neg)| {
+            (
+                format!("{e}({}1e{x})", if neg { "-" } else { "" }),
+                "not a finite number",
+            )
+        }),
+        (element(), literal)
+            .prop_map(|(e, l)| (format!("spring(k) | {e}({l})"), "not a plain decimal")),
+        (element(), gear).prop_map(|(e, g)| (
+            format!("{e}(2 * {g}) | damper(c)"),
+            "is a parameter of the gear"
+        )),
+        (element(), 201usize..30_000)
+            .prop_map(|(e, n)| (format!("{e}({}k)", "-".repeat(n)), "nested deeper than 200")),
+    ]
+}
+
+/// A small spec file with one hostile edit, and the words its error must contain.
+fn hostile_spec() -> impl Strategy<Value = (String, &'static str)> {
+    let spec = |params: &str, elements: &str| {
+        format!(
+            "pub struct M;\nparams {{ m = 2.0 [kg] positive, k = 8.0e3, V = 50.0 [m/s] positive{params} }}\ncoordinates {{ psi }}\n{elements}\n"
+        )
+    };
+    let ok = "mass m on psi;\nspring k on psi;\ndamper 3.0 on psi;";
+    prop_oneof![
+        (1e-3f64..1e6).prop_map(move |v| (spec("", &format!("mass -{v:.4} on psi;\nspring k on psi;")), "mass value")),
+        Just(()).prop_map(move |()| (spec(", w := k / (m - m)", &format!("{ok}\nspring w on psi;")), "derived parameter `w` is not finite")),
+        (309i32..5000).prop_map(move |x| (spec("", &format!("{ok}\ninitial {{ psi = 1e{x} }}")), "not a finite number")),
+        (309i32..5000).prop_map(move |x| (spec(&format!(", s = 1e{x}"), ok), "not a finite number")),
+        (1e-3f64..1e3).prop_map(move |v| (spec("", &format!("{ok}\nmodal psi {{ mass -{v:.3}, frequency 2.0, damping 0.1 }}")), "modal mass value")),
+        (1i32..100).prop_map(move |n| (spec("", &format!("{ok}\ntyre alpha {{ count -{n}, relaxation 0.3, speed V, lateral 1.0e3 at psi }}")), "tyre count value")),
+        (1e-3f64..1.0).prop_map(move |v| (spec("", &format!("{ok}\ntyre alpha {{ count 2, relaxation -{v:.4}, speed V, lateral 1.0e3 at psi }}")), "tyre relaxation length value")),
+        Just(()).prop_map(move |()| (spec("", &format!("{ok}\nnetwork psi to ground: spring(k) + node(t) + damper(m);")), "`t` is time")),
+        (201usize..30_000).prop_map(move |n| (spec("", &format!("mass {}m on psi;\nspring k on psi;", "-".repeat(n))), "nested deeper than 200")),
+    ]
+}
+
+/// Runs `base` cases (scaled by `SHIMMY_FUZZ_CASES`) of `strategy` from this test's seed;
+/// each must pass `check` and be refused with exit 2 and an error containing its needle.
+fn fuzz_refused(test: &str, base: u32, strategy: impl Strategy<Value = (Case, &'static str)>) {
+    let seed = seed();
+    let mut bytes = [0u8; 32];
+    bytes[..8].copy_from_slice(&seed.to_le_bytes());
+    bytes[8..8 + test.len().min(24)].copy_from_slice(&test.as_bytes()[..test.len().min(24)]);
+    let config = Config {
+        cases: cases(base),
+        failure_persistence: None,
+        max_shrink_iters: 16,
+        ..Config::default()
+    };
+    let mut runner =
+        TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &bytes));
+    let result = runner.run(&strategy, |(case, needle)| {
+        let (args, outcome) = run(&case);
+        let verdict = outcome.and_then(|o| {
+            check(&case, &o)?;
+            let err = o.stderr.trim_end();
+            if o.code != Some(2) || !err.contains(needle) {
+                return Err(format!(
+                    "not refused with '{needle}': exit {:?}, {err}",
+                    o.code
+                ));
+            }
+            Ok(())
+        });
+        verdict.map_err(|why| TestCaseError::fail(format!("{why}\n  rerun: {}", shell_line(&args))))
+    });
+    if let Err(e) = result {
+        panic!("fuzz_cli::{test} failed (SHIMMY_FUZZ_SEED={seed}): {e}");
+    }
+}
+
+#[test]
+fn fuzz_hostile_device_values_and_names() {
+    let strategy = (hostile_device(), any::<bool>()).prop_map(|((expr, needle), json)| {
+        let case = Case {
+            // Not malformed in the grammar's sense: the refusal is the domain's or the name's.
+            sub: Sub::Device {
+                expr,
+                malformed: false,
+                json,
+            },
+            sets: Vec::new(),
+            band_ref: None,
+            file: None,
+        };
+        (case, needle)
+    });
+    fuzz_refused("hostile_device", 40, strategy);
+}
+
+#[test]
+fn fuzz_spec_files_with_non_finite_values_or_bad_domains() {
+    let strategy = (hostile_spec(), any::<bool>()).prop_map(|((text, needle), json)| {
+        let case = Case {
+            sub: Sub::SpecFile {
+                random: false,
+                json,
+            },
+            sets: Vec::new(),
+            band_ref: None,
+            file: Some(ParamFile {
+                ext: "shimmy",
+                bytes: text.into_bytes(),
+                duplicate: false,
+            }),
+        };
+        (case, needle)
+    });
+    fuzz_refused("hostile_spec", 30, strategy);
+}
+
+// --- end of issue 21's model cases.
+
 #[test]
 fn fuzz_spec_files() {
     fuzz("spec_files", 80, spec_file_case());
