@@ -724,13 +724,17 @@ impl System {
     }
 }
 
-/// Refuses expression and device trees deeper than [`crate::spec_expr::MAX_EXPR_DEPTH`]
+/// Refuses expression and device trees deeper than [`crate::spec_expr::MAX_EXPR_DEPTH`] (or
+/// with an exponent beyond [`crate::spec_expr::MAX_EXPONENT`], reported the same way)
 /// before any recursive walk meets them (the parsers refuse such text already; a program can
 /// still build one). Measured without recursion.
 fn check_depths(spec: &Spec) -> Result<(), SpecError> {
     use crate::device::{Device, Terminal};
     use crate::spec_expr::MAX_EXPR_DEPTH;
-    let deep = |e: &SpecExpr| e.depth() > MAX_EXPR_DEPTH;
+    let deep = |e: &SpecExpr| {
+        e.depth() > MAX_EXPR_DEPTH
+            || e.max_exponent() > crate::spec_expr::MAX_EXPONENT.unsigned_abs()
+    };
     let too_deep = |origin| Err(SpecError::TooDeep { origin });
     for d in &spec.derived {
         if deep(&d.expr) {

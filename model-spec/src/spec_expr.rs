@@ -15,6 +15,10 @@ use crate::origin::Origin;
 /// [`crate::derive`] refuses deeper trees built by a program.
 pub const MAX_EXPR_DEPTH: usize = 200;
 
+/// The largest integer exponent |n| of `x ^ n`: real specs square or cube; a huge exponent
+/// would make simplification loop n times.
+pub const MAX_EXPONENT: i32 = 64;
+
 /// A function allowed in expressions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Func {
@@ -103,10 +107,24 @@ impl SpecExpr {
     /// The depth of the tree: 1 for a number or a name, one more per operator or call above
     /// it. Computed without recursion, so any tree can be measured.
     pub fn depth(&self) -> usize {
+        self.measure().0
+    }
+
+    /// The largest |n| of the tree's powers `x ^ n` (0 without powers), without recursion.
+    pub fn max_exponent(&self) -> u32 {
+        self.measure().1
+    }
+
+    /// (depth, largest |exponent|), by an explicit stack.
+    fn measure(&self) -> (usize, u32) {
         let mut deepest = 0;
+        let mut exponent = 0;
         let mut stack = vec![(self, 1usize)];
         while let Some((e, d)) = stack.pop() {
             deepest = deepest.max(d);
+            if let SpecExpr::Pow(_, n) = e {
+                exponent = exponent.max(n.unsigned_abs());
+            }
             match e {
                 SpecExpr::Num(_) | SpecExpr::Name(..) | SpecExpr::Deriv(..) => {}
                 SpecExpr::Neg(x) | SpecExpr::Pow(x, _) | SpecExpr::Call(_, x) => {
@@ -118,7 +136,7 @@ impl SpecExpr {
                 }
             }
         }
-        deepest
+        (deepest, exponent)
     }
 
     /// The origin of the first name in the expression, if any.
@@ -231,6 +249,9 @@ impl TextParser<'_> {
             let n: i32 = self.text[start..self.i]
                 .parse()
                 .map_err(|_| self.err("expected an integer exponent"))?;
+            if n.unsigned_abs() > MAX_EXPONENT as u32 {
+                return Err(self.err(&format!("exponent beyond ±{MAX_EXPONENT}")));
+            }
             return Ok(SpecExpr::Pow(Box::new(base), n));
         }
         Ok(base)

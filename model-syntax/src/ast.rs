@@ -451,7 +451,17 @@ fn parse_unary(input: ParseStream, cx: &mut Cx) -> syn::Result<SpecExpr> {
         if !input.peek(LitInt) {
             return Err(input.error("expected an integer exponent"));
         }
-        let n: i32 = input.parse::<LitInt>()?.base10_parse()?;
+        let lit = input.parse::<LitInt>()?;
+        let n: i32 = lit.base10_parse()?;
+        if n.unsigned_abs() > model_spec::spec_expr::MAX_EXPONENT.unsigned_abs() {
+            return Err(syn::Error::new(
+                lit.span(),
+                format!(
+                    "exponent {n} beyond ±{}",
+                    model_spec::spec_expr::MAX_EXPONENT
+                ),
+            ));
+        }
         return Ok(SpecExpr::Pow(Box::new(base), if neg { -n } else { n }));
     }
     Ok(base)

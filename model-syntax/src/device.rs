@@ -260,6 +260,12 @@ mod tests {
             ("spring(0x10)", 8, "not a plain decimal"),
             ("damper(7400u8)", 8, "not a plain decimal"),
             ("spring(k) | damper(2.0f64 * c)", 20, "not a plain decimal"),
+            // `k ^ 2000000000` looped on simplification (a hang) before the bound.
+            (
+                "spring(k ^ 2000000000)",
+                12,
+                "exponent 2000000000 beyond ±64",
+            ),
         ] {
             let (c, m) = column(text);
             assert_eq!(c, col, "{text}: {m}");
