@@ -254,10 +254,7 @@ pub fn calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError>
     };
     if let Some(path) = &a.write {
         let text = serde_json::to_string_pretty(&report).map_err(CliError::from)?;
-        std::fs::write(path, text + "\n").map_err(|source| CliError::Write {
-            path: path.display().to_string(),
-            source,
-        })?;
+        crate::report::write::write_atomic(path, (text + "\n").as_bytes())?;
     }
     if a.json {
         return print_json(out, &report);

@@ -87,13 +87,8 @@ pub enum CliError {
     #[error(transparent)]
     Figure(#[from] FigureError),
     /// A file or folder that cannot be written.
-    #[error("cannot write {path}: {source}")]
-    Write {
-        /// The path, as shown.
-        path: String,
-        /// Why.
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Write(#[from] crate::report::write::WriteError),
     /// The output stream failed.
     #[error(transparent)]
     Output(#[from] std::io::Error),
@@ -121,6 +116,16 @@ pub enum CliError {
         what: String,
         /// The constraints, as printed.
         constraints: String,
+    },
+    /// A result that was printed (and written) in full but is incomplete: a scan or search
+    /// that stopped at its budget, a part that could not be certified. Marked where shown;
+    /// exit code 2.
+    #[error("{what} is incomplete (printed, marked): {why}")]
+    Incomplete {
+        /// What was run.
+        what: String,
+        /// What is missing, in words.
+        why: String,
     },
     /// A robust optimisation that cannot run, or found nothing feasible.
     #[error(transparent)]

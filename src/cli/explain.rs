@@ -7,6 +7,7 @@
 use crate::cli::DeviceArgs;
 use crate::gear::model::GearModel;
 use crate::gear::{self, GearParams, Layout};
+use crate::report::write::OutputDir;
 use crate::study::device_opt::{DeviceOptSettings, optimise_device};
 use crate::study::experiment::Experiment;
 use crate::study::explain::ExplainError;
@@ -196,25 +197,25 @@ pub fn explain(s: &Subject, experiment: &Experiment) -> Result<Explained, Explai
     })
 }
 
-/// Runs `shimmy explain`.
+/// Runs `shimmy explain`: explain.md and the figures are computed first, then each written
+/// atomically into `--out` ([`crate::report::write`]), nothing else touched; a failure before
+/// the writing has replaced nothing.
 pub fn run(a: &ExplainArgs, out: &mut dyn Write) -> Result<(), ExplainError> {
     let (subjects, experiment) = resolve(a)?;
-    std::fs::create_dir_all(&a.out).map_err(|e| ExplainError::Io {
-        path: a.out.display().to_string(),
-        why: e.to_string(),
-    })?;
+    let write_error = |e: crate::report::write::WriteError| ExplainError::Io {
+        path: e.path.display().to_string(),
+        why: format!("cannot write: {}", e.source),
+    };
+    let dir = OutputDir::create(&a.out).map_err(write_error)?;
     let explained = subjects
         .iter()
         .map(|s| explain(s, &experiment))
         .collect::<Result<Vec<_>, _>>()?;
     let speed = subjects[0].model.get("V").unwrap_or(f64::NAN);
     let text = report::markdown(&explained, speed);
-    let path = a.out.join("explain.md");
-    std::fs::write(&path, &text).map_err(|e| ExplainError::Io {
-        path: path.display().to_string(),
-        why: e.to_string(),
-    })?;
-    report::write_figures(&a.out, &explained, experiment.window)?;
+    let mut files = report::figures(&explained, experiment.window)?;
+    files.insert(0, ("explain.md".to_string(), text.clone()));
+    dir.write_all(&files).map_err(write_error)?;
     write!(out, "{text}").map_err(|e| ExplainError::Io {
         path: "stdout".into(),
         why: e.to_string(),

@@ -362,13 +362,38 @@ impl StabilityReport {
         write_verdict(out, self.range, &self.status, &self.crossings)
     }
 
-    /// Prints the report, as JSON or as text.
+    /// Prints the report, as JSON or as text, and returns [`CliError::Incomplete`] after
+    /// printing a scan that was cut short or left an interval uncertified (`complete` false,
+    /// the status says why), so that it exits with code 2.
     pub fn print(&self, out: &mut dyn Write, json: bool) -> Result<(), CliError> {
         if json {
-            print_json(out, self)
+            print_json(out, self)?;
         } else {
-            self.write_text(out)
+            self.write_text(out)?;
+            if !self.complete {
+                write_line(
+                    out,
+                    "INCOMPLETE: the scan did not cover or certify the whole range",
+                )?;
+            }
         }
+        if self.complete {
+            Ok(())
+        } else {
+            Err(CliError::Incomplete {
+                what: format!("the stability scan of {}", self.label),
+                why: incomplete_scan_reason(&self.status),
+            })
+        }
+    }
+}
+
+/// Why a scan whose status is `status` is incomplete, in a few words: its "cut short ..."
+/// part, else the uncertified intervals (the status itself lists every interval).
+pub fn incomplete_scan_reason(status: &str) -> String {
+    match status.rsplit("; ").next() {
+        Some(last) if last.starts_with("cut short") => last.to_string(),
+        _ => "an interval could not be certified (marked 'not certified')".to_string(),
     }
 }
 

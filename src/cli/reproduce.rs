@@ -7,6 +7,7 @@ use super::options::{self, CliError};
 use crate::gear::{GearParams, Layout};
 use crate::report::svg::{ColourMap, HeatMap, LegendPosition, Plot, Scale, Series};
 use crate::report::table::{CaseRow, CaseTable, Comparison, ComparisonTable, Pair};
+use crate::report::write::OutputDir;
 use crate::report::{self};
 use crate::study::device_opt::Device;
 use crate::study::experiment::TimeHistory;
@@ -15,14 +16,14 @@ use crate::study::{self, CaseResult, StudyResults};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::io::Write;
-use std::path::Path;
 use std::time::Instant;
 
 /// Runs `shimmy reproduce`.
 ///
-/// Output is atomic: every file is written into a fresh folder beside `--out` (created before
-/// any work, so an unwritable destination fails at once), which then replaces `--out` by
-/// renames; a failure part-way removes the new folder and leaves the old `--out` untouched.
+/// Output ([`crate::report::write`]): `--out` is created if missing (before any work, so an
+/// unwritable destination fails at once); every file is computed first, then each is written
+/// atomically over its own name. Nothing else in the folder is touched, and a run that fails
+/// has replaced nothing.
 pub fn run(args: &ReproduceArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let start = Instant::now();
     let gear = options::gear_params(&args.params, Layout::Default)?;
@@ -31,32 +32,21 @@ pub fn run(args: &ReproduceArgs, out: &mut dyn Write) -> Result<(), CliError> {
         options::layout_base(Layout::Default).as_ref(),
     )?;
     let exp = options::experiment(&args.params)?;
-    let staging = Staging::create(&args.out)?;
+    let dir = OutputDir::create(&args.out)?;
     let quiet = args.quiet;
     let mut progress = |what: &str| {
         if !quiet {
             eprintln!("[{:6.2} s] {what}", start.elapsed().as_secs_f64());
         }
     };
-    let written = (|| {
-        let results = study::reproduce(&gear, &exp, &mut progress).map_err(CliError::from)?;
-        progress("writing results");
-        let dir = staging.dir.as_path();
-        write_json(&results, &gear, &dir.join("results.json"))?;
-        for (name, _, h) in &results.histories {
-            write_csv_with_v1(h, &gear, &dir.join(format!("history_{name}.csv")))?;
-        }
-        write_figures(&results, &gear, dir)?;
-        Ok::<_, CliError>(results)
-    })();
-    let results = match written {
-        Ok(r) => r,
-        Err(e) => {
-            staging.abandon();
-            return Err(e);
-        }
-    };
-    staging.commit()?;
+    let results = study::reproduce(&gear, &exp, &mut progress).map_err(CliError::from)?;
+    let mut files = vec![("results.json".to_string(), json_text(&results, &gear)?)];
+    for (name, _, h) in &results.histories {
+        files.push((format!("history_{name}.csv"), csv_with_v1(h, &gear)?));
+    }
+    files.extend(figures(&results, &gear)?);
+    progress("writing results");
+    dir.write_all(&files)?;
     print_tables(&results, out)?;
     writeln!(
         out,
@@ -64,75 +54,36 @@ pub fn run(args: &ReproduceArgs, out: &mut dyn Write) -> Result<(), CliError> {
         args.out.display(),
         start.elapsed().as_secs_f64()
     )
-    .map_err(CliError::from)
+    .map_err(CliError::from)?;
+    verdict(&results)
 }
 
-/// A temporary output folder beside the destination, renamed into place by [`Staging::commit`].
-struct Staging {
-    dir: std::path::PathBuf,
-    dest: std::path::PathBuf,
-}
-
-impl Staging {
-    fn create(dest: &Path) -> Result<Self, CliError> {
-        let cannot =
-            |e: std::io::Error| CliError::Usage(format!("cannot write to {}: {e}", dest.display()));
-        if dest.exists() && !dest.is_dir() {
-            return Err(CliError::Usage(format!(
-                "cannot write to {}: it exists and is not a folder",
-                dest.display()
-            )));
-        }
-        let name = dest
-            .file_name()
-            .ok_or_else(|| CliError::Usage(format!("--out {} names no folder", dest.display())))?
-            .to_string_lossy()
-            .into_owned();
-        let parent = match dest.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => std::path::PathBuf::from("."),
-        };
-        std::fs::create_dir_all(&parent).map_err(cannot)?;
-        let dir = parent.join(format!(".{name}.partial-{}", std::process::id()));
-        if dir.exists() {
-            std::fs::remove_dir_all(&dir).map_err(cannot)?;
-        }
-        std::fs::create_dir(&dir).map_err(cannot)?;
-        Ok(Staging {
-            dir,
-            dest: dest.to_path_buf(),
-        })
+/// The run's exit: written and printed in full, but an infeasible case (marked INFEASIBLE in
+/// the tables) or a stability scan that was cut short or left uncertified (its status says
+/// so) makes it an error, exit code 2.
+fn verdict(r: &StudyResults) -> Result<(), CliError> {
+    let infeasible: Vec<&str> = r
+        .cases
+        .iter()
+        .filter(|c| !c.feasible)
+        .map(|c| c.label)
+        .collect();
+    if !infeasible.is_empty() {
+        return Err(CliError::Incomplete {
+            what: "the study".into(),
+            why: format!(
+                "no device met the constraints in {} (the rows show the least-violating point)",
+                infeasible.join(", ")
+            ),
+        });
     }
-
-    /// Removes the temporary folder (after a failure); the destination is untouched.
-    fn abandon(self) {
-        let _ = std::fs::remove_dir_all(&self.dir);
+    if !r.stability.complete {
+        return Err(CliError::Incomplete {
+            what: "the study's stability scan".into(),
+            why: super::output::incomplete_scan_reason(&r.stability.status),
+        });
     }
-
-    /// Moves the old destination aside, renames the new folder into place, removes the old.
-    fn commit(self) -> Result<(), CliError> {
-        let fail = |e: std::io::Error| {
-            CliError::Usage(format!(
-                "cannot move the results into {}: {e}",
-                self.dest.display()
-            ))
-        };
-        let old = self.dir.with_extension("old");
-        if self.dest.exists()
-            && let Err(e) = std::fs::rename(&self.dest, &old)
-        {
-            let _ = std::fs::remove_dir_all(&self.dir);
-            return Err(fail(e));
-        }
-        if let Err(e) = std::fs::rename(&self.dir, &self.dest) {
-            // Put the old results back rather than leave no folder.
-            let _ = std::fs::rename(&old, &self.dest);
-            let _ = std::fs::remove_dir_all(&self.dir);
-            return Err(fail(e));
-        }
-        let _ = std::fs::remove_dir_all(&old);
-        Ok(())
-    }
+    Ok(())
 }
 
 fn case(r: &StudyResults, c: Case) -> &CaseResult {
@@ -318,7 +269,7 @@ fn by_name<S: serde::Serializer>(
     s.collect_map(values.iter().map(|(n, v)| (n, v)))
 }
 
-fn write_json(r: &StudyResults, gear: &GearParams, path: &Path) -> Result<(), CliError> {
+fn json_text(r: &StudyResults, gear: &GearParams) -> Result<String, CliError> {
     let file = ResultsFile {
         cases: r.cases.iter().map(|c| (c.key, c)).collect(),
         sweeps: Sweeps {
@@ -331,20 +282,16 @@ fn write_json(r: &StudyResults, gear: &GearParams, path: &Path) -> Result<(), Cl
         band: r.band,
         parameters: gear.values(),
     };
-    let text = serde_json::to_string_pretty(&file).map_err(CliError::from)?;
-    std::fs::write(path, text + "\n").map_err(|source| CliError::Write {
-        path: path.display().to_string(),
-        source,
-    })
+    Ok(serde_json::to_string_pretty(&file).map_err(CliError::from)? + "\n")
 }
 
-fn write_csv_with_v1(h: &TimeHistory, gear: &GearParams, path: &Path) -> Result<(), CliError> {
+fn csv_with_v1(h: &TimeHistory, gear: &GearParams) -> Result<String, CliError> {
     let mut rh = h.clone();
     if let Some(alpha) = h.signal("alpha") {
         rh.push("v1", alpha.iter().map(|a| gear.sigma * a).collect())
             .map_err(CliError::from)?;
     }
-    report::csv::write_file(&rh, path).map_err(CliError::from)
+    Ok(report::csv::to_string(&rh))
 }
 
 fn history<'a>(r: &'a StudyResults, name: &str) -> Option<&'a TimeHistory> {
@@ -363,8 +310,13 @@ fn psi_series(r: &StudyResults, name: &str, label: &str) -> Option<Series> {
     ))
 }
 
-fn write_figures(r: &StudyResults, gear: &GearParams, dir: &Path) -> Result<(), CliError> {
-    let fig = |plot: Plot, file: &str| plot.write_svg(&dir.join(file)).map_err(CliError::from);
+/// The figures, as (file name, SVG text).
+fn figures(r: &StudyResults, gear: &GearParams) -> Result<Vec<(String, String)>, CliError> {
+    let mut files = Vec::new();
+    let mut fig = |plot: Plot, file: &str| -> Result<(), CliError> {
+        files.push((file.to_string(), plot.to_svg()?));
+        Ok(())
+    };
     let band = r.band;
     let psi_plot = |title: &str, names: &[(&str, String)]| {
         let mut p = Plot::new()
@@ -477,6 +429,6 @@ fn write_figures(r: &StudyResults, gear: &GearParams, dir: &Path) -> Result<(), 
         .colour_map(ColourMap::Diverging { centre: 0.0 })
         .contour(0.0, Some("stability boundary"))
         .point(gear.V, case(r, Case::Default).c, "default device");
-    map.write_svg(&dir.join("stability_map.svg"))
-        .map_err(CliError::from)
+    files.push(("stability_map.svg".to_string(), map.to_svg()?));
+    Ok(files)
 }

@@ -11,6 +11,7 @@ use crate::cli::values::{Checked, SpeedRange, speed_pair};
 use crate::gear::model::GearModel;
 use crate::gear::{self, GearParams, Layout};
 use crate::progress::Progress;
+use crate::report::write::OutputDir;
 use crate::study::experiment::Experiment;
 use crate::study::paper::{self, Case};
 use crate::study::robust::objective::{Context, evaluate};
@@ -273,22 +274,62 @@ fn seed_of_padded(m: &dyn GearModel, vary: &[Bounded]) -> Option<Vec<f64>> {
 /// A compared device: key, label, model, damper parameters.
 type Entry = (String, String, Box<dyn GearModel>, Vec<String>);
 
-/// Runs `shimmy robust`.
+/// Refuses, before any work, a run in which a response at an end of the speed range or at
+/// the design speed would exceed the step budget every command holds a response to
+/// ([`crate::options::EXACT_STEP_BUDGET`]): of the model optimised, or of the default device
+/// on the same gear (every grid speed's settling reference). The error names the parameters
+/// responsible (a stiff `--set k_psi=1e12`, or the speed itself).
+fn check_work(a: &RobustArgs, r: &Resolved, settings: &RobustSettings) -> Result<(), RobustError> {
+    let base: Box<dyn GearModel> = match (&a.what.device, r.layout) {
+        (Some(expr), _) => Box::new(crate::gear::runtime::RuntimeGear::new(expr).map_err(input)?),
+        (None, Some(layout)) => crate::options::layout_base(layout),
+        (None, None) => return Ok(()),
+    };
+    let default_device = preset_with(Layout::Default, Case::Default, &r.gear)?;
+    let default_base = crate::options::layout_base(Layout::Default);
+    let design = r.model.get("V").unwrap_or(f64::NAN);
+    for (what, model, base) in [
+        ("the device optimised", r.model.as_ref(), base.as_ref()),
+        (
+            "the default device (the settling reference)",
+            default_device.as_ref(),
+            default_base.as_ref(),
+        ),
+    ] {
+        for v in [settings.speed_range.0, settings.speed_range.1, design] {
+            let mut m = model.boxed_clone();
+            if m.set("V", v).is_err() {
+                continue;
+            }
+            crate::options::check_step_budget(m.as_ref(), base)
+                .map_err(|e| RobustError::Input(format!("{what} at V = {v} m/s: {e}")))?;
+        }
+    }
+    Ok(())
+}
+
+fn write_error(e: crate::report::write::WriteError) -> RobustError {
+    RobustError::Io {
+        path: e.path.display().to_string(),
+        why: format!("cannot write: {}", e.source),
+    }
+}
+
+/// Runs `shimmy robust`: the files (robust.json, robust_psi_peak.svg) are computed first, then
+/// each written atomically into `--out` ([`crate::report::write`]), nothing else touched.
 pub fn run(a: &RobustArgs, out: &mut dyn Write) -> Result<(), RobustError> {
     let settings = settings(a)?;
     let r = resolve(a, &settings)?;
     if a.degraded.is_some() && r.dampers.is_empty() {
         return Err(RobustError::NoDamper(r.name.clone()));
     }
+    check_work(a, &r, &settings)?;
     let mut settings = settings;
     if r.dampers.is_empty() {
         // The default degraded check needs a damper; without one there is nothing to degrade.
         settings.degraded = None;
     }
-    std::fs::create_dir_all(&a.out).map_err(|e| RobustError::Io {
-        path: a.out.display().to_string(),
-        why: e.to_string(),
-    })?;
+    let dir = OutputDir::create(&a.out).map_err(write_error)?;
     let design = r
         .model
         .get("V")
@@ -402,10 +443,18 @@ pub fn run(a: &RobustArgs, out: &mut dyn Write) -> Result<(), RobustError> {
         grid_t_settle_limit: &ctx.reference,
         vary: &r.vary,
         seed: settings.seed,
+        step_budget: settings.step_budget,
+        spectrum_budget: settings.spectrum_budget,
     };
     let doc = report::document(&r.name, &optimum, &compared, &run);
-    report::write_json(&a.out.join("robust.json"), &doc)?;
-    report::write_figure(&a.out.join("robust_psi_peak.svg"), &rows, design)?;
+    let files = [
+        ("robust.json".to_string(), report::json_text(&doc)?),
+        (
+            "robust_psi_peak.svg".to_string(),
+            report::figure_svg(&rows, design)?,
+        ),
+    ];
+    dir.write_all(&files).map_err(write_error)?;
     let io = |e: std::io::Error| RobustError::Io {
         path: "stdout".into(),
         why: e.to_string(),
@@ -416,8 +465,19 @@ pub fn run(a: &RobustArgs, out: &mut dyn Write) -> Result<(), RobustError> {
     } else {
         write_summary(out, &r, &optimum, &rows, design, &settings).map_err(io)?;
     }
+    if optimum.budget_exhausted {
+        return Err(RobustError::CutShort(format!(
+            "work budget ({:e} exact-propagation steps, {} scan spectra)",
+            settings.step_budget, settings.spectrum_budget
+        )));
+    }
     if optimum.status == RobustStatus::Infeasible {
         return Err(RobustError::Infeasible(violated(&optimum)));
+    }
+    if optimum.status == RobustStatus::CutShort {
+        return Err(RobustError::CutShort(
+            "final stage's evaluation cap".to_string(),
+        ));
     }
     if !optimum.dp5.agrees {
         return Err(RobustError::Unverified {
@@ -456,6 +516,10 @@ pub struct RunSettings<'a> {
     pub vary: &'a [Bounded],
     /// The run's seed.
     pub seed: u64,
+    /// The work budget in exact-propagation steps.
+    pub step_budget: f64,
+    /// The work budget of the stability scans, in spectra.
+    pub spectrum_budget: usize,
 }
 
 /// The constraints the reported point violates, in words.

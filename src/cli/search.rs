@@ -7,8 +7,8 @@ use super::params_io;
 use super::values::{self, Checked, SecondPeak};
 use crate::gear::model::GearModel;
 use crate::gear::runtime::RuntimeGear;
+use crate::report::write::OutputDir;
 use crate::search::network::{NetworkResult, NetworkStatus};
-use crate::search::networks;
 use crate::search::rank::{Ranking, pareto, rank};
 use crate::search::settings::{SearchError, SearchSettings, Shard};
 use crate::search::store::{self, Manifest};
@@ -47,7 +47,8 @@ pub struct SearchArgs {
     /// Parameter options (gear values only: the device values are what is searched).
     #[command(flatten)]
     pub params: ParamArgs,
-    /// Worker threads; default all cores.
+    /// Worker threads, 1 to 256; a run starts at most one per network to run and at most 4
+    /// per available core. Default: all cores.
     #[arg(long, value_name = "J")]
     pub jobs: Option<usize>,
     /// Run seed (combined with each network's key).
@@ -162,9 +163,7 @@ pub fn settings(a: &SearchArgs) -> Result<(SearchSettings, Manifest), CliError> 
         .max_elements
         .ok_or_else(|| CliError("give --max-elements N (1 to 7)".into()))?;
     let shard = Shard::parse(&a.shard).map_err(search_err)?;
-    if a.jobs == Some(0) {
-        return Err(CliError("--jobs must be at least 1".into()));
-    }
+    crate::search::run::check_jobs(a.jobs).map_err(search_err)?;
     let gear = gear_values(a)?;
     let exp = experiment(&a.params)?;
     let second_peak_max = match a.second_peak {
@@ -227,14 +226,7 @@ pub fn run(a: &SearchArgs, out: &mut dyn Write) -> Result<(), CliError> {
 
 /// `shimmy search merge`.
 fn merge(m: &MergeArgs, out: &mut dyn Write) -> Result<(), CliError> {
-    let (manifest, all) =
-        store::merge(&m.dirs, |mf| networks(mf.max_elements).len()).map_err(search_err)?;
-    std::fs::create_dir_all(&m.out).map_err(|source| {
-        search_err(SearchError::Unwritable {
-            path: m.out.clone(),
-            source,
-        })
-    })?;
+    let (manifest, all) = store::merge(&m.dirs).map_err(search_err)?;
     finish(&m.out, &manifest, &all, m.json, out)
 }
 
@@ -341,15 +333,18 @@ fn finish(
 ) -> Result<(), CliError> {
     let ranking = rank(all);
     let value = summary(manifest, all, &ranking);
-    let path = dir.join(store::SUMMARY_FILE);
-    std::fs::write(
-        &path,
+    // Everything is computed before anything is written; each file then replaces only its
+    // own name ([`crate::report::write`]).
+    let mut files = vec![(
+        store::SUMMARY_FILE.to_string(),
         serde_json::to_string_pretty(&value).map_err(CliError::msg)? + "\n",
-    )
-    .map_err(|e| CliError(format!("{}: {e}", path.display())))?;
+    )];
     if manifest.shard_count == 1 {
-        crate::search::figures::write_all(dir, manifest, all, &ranking).map_err(CliError::msg)?;
+        files.extend(
+            crate::search::figures::all_figures(manifest, all, &ranking).map_err(CliError::msg)?,
+        );
     }
+    OutputDir::create(dir)?.write_all(&files)?;
     if as_json {
         let line = serde_json::to_string(&value).map_err(CliError::msg)?;
         return writeln!(out, "{line}").map_err(CliError::msg);

@@ -63,15 +63,14 @@ pub fn to_string(history: &TimeHistory) -> String {
     String::from_utf8(buf).expect("CSV text is UTF-8")
 }
 
-/// Writes `history` as CSV to the file at `path` (created or truncated).
+/// Writes `history` as CSV to the file at `path`, atomically ([`super::write::write_atomic`]:
+/// a reader never sees a half-written file, a failed write leaves the old one).
 pub fn write_file(history: &TimeHistory, path: &Path) -> Result<(), CsvError> {
-    let io_err = |source| CsvError::Io {
+    super::write::write_atomic(path, to_string(history).as_bytes()).map_err(|e| CsvError::Io {
         action: "write",
         path: path.to_path_buf(),
-        source,
-    };
-    let file = std::fs::File::create(path).map_err(io_err)?;
-    write(history, io::BufWriter::new(file)).map_err(io_err)
+        source: e.source,
+    })
 }
 
 /// Parses CSV text as written by [`write()`]: a header whose first column is `t`, then rows of

@@ -11,7 +11,9 @@
 //!   maps);
 //! - [`table`]: terminal and Markdown tables (laid out by `tabled`) comparing our results with
 //!   the paper's (its Tables 2 and 3) and a generic two-column comparison for other reported
-//!   numbers.
+//!   numbers;
+//! - [`write`]: the one rule every output file is written by: atomically (temporary file and
+//!   rename), replacing only the files the writer names, removing nothing.
 //!
 //! ```
 //! use shimmy::report::{TimeHistory, csv, svg::{Plot, Series}};
@@ -35,6 +37,7 @@
 pub mod csv;
 pub mod svg;
 pub mod table;
+pub mod write;
 
 // The one time-history type is the study's (report is downstream of it); re-exported so that
 // report code and its users name it from here.

@@ -16,7 +16,6 @@ use crate::report::svg::{FigureError, Plot, Scale, Series};
 use model_spec::series_parallel::{ElementKind, Net};
 use nalgebra::Complex;
 use std::collections::BTreeMap;
-use std::path::Path;
 
 /// Keys of the paper's layouts among the networks: S1 = spring ∥ damper, S2 = S1 ∥ inerter.
 pub const S1_KEY: &str = "P(k,c)";
@@ -88,13 +87,18 @@ pub enum SearchFigureError {
     },
 }
 
-/// Writes every figure into `dir` (those without data, e.g. no feasible network, are skipped).
-pub fn write_all(
-    dir: &Path,
+/// Every figure as (file name, SVG text), drawn before anything is written (those without
+/// data, e.g. no feasible network, are skipped).
+pub fn all_figures(
     manifest: &Manifest,
     all: &[NetworkResult],
     ranking: &Ranking,
-) -> Result<(), SearchFigureError> {
+) -> Result<Vec<(String, String)>, SearchFigureError> {
+    let mut files: Vec<(String, String)> = Vec::new();
+    let mut add = |name: &str, plot: Plot| -> Result<(), SearchFigureError> {
+        files.push((name.to_string(), plot.to_svg()?));
+        Ok(())
+    };
     let psi = |i: &usize| all[*i].psi_peak.unwrap_or(f64::NAN);
     if !ranking.best_by_elements.is_empty() {
         let (x, y): (Vec<f64>, Vec<f64>) = ranking
@@ -102,23 +106,27 @@ pub fn write_all(
             .iter()
             .map(|(n, i)| (*n as f64, psi(i)))
             .unzip();
-        Plot::new()
-            .title("Best device of each element count")
-            .x_label("elements")
-            .y_label("ψ_peak (rad)")
-            .series(Series::line_markers("best feasible", x, y))
-            .write_svg(&dir.join("best_by_elements.svg"))?;
+        add(
+            "best_by_elements.svg",
+            Plot::new()
+                .title("Best device of each element count")
+                .x_label("elements")
+                .y_label("ψ_peak (rad)")
+                .series(Series::line_markers("best feasible", x, y)),
+        )?;
         let (x, y): (Vec<f64>, Vec<f64>) = ranking
             .best_by_inerters
             .iter()
             .map(|(n, i)| (*n as f64, psi(i)))
             .unzip();
-        Plot::new()
-            .title("Best device of each inerter count")
-            .x_label("inerters")
-            .y_label("ψ_peak (rad)")
-            .series(Series::line_markers("best feasible", x, y))
-            .write_svg(&dir.join("best_by_inerters.svg"))?;
+        add(
+            "best_by_inerters.svg",
+            Plot::new()
+                .title("Best device of each inerter count")
+                .x_label("inerters")
+                .y_label("ψ_peak (rad)")
+                .series(Series::line_markers("best feasible", x, y)),
+        )?;
     }
 
     let feasible = |r: &&NetworkResult| r.status == NetworkStatus::Feasible;
@@ -153,7 +161,7 @@ pub fn write_all(
             })?;
             plot.push_series(Series::line(label.clone(), t, y));
         }
-        plot.write_svg(&dir.join("psi_best.svg"))?;
+        add("psi_best.svg", plot)?;
         // The first 40 ms, where the peak that bounds every device sits.
         let mut early = Plot::new()
             .title("The early peak: ψ(t) over the first 40 ms")
@@ -172,7 +180,7 @@ pub fn write_all(
                 y[..n].to_vec(),
             ));
         }
-        early.write_svg(&dir.join("psi_early.svg"))?;
+        add("psi_early.svg", early)?;
     }
 
     if let Some(best) = ranking.order.first().map(|&i| &all[i]).filter(feasible) {
@@ -185,32 +193,36 @@ pub fn write_all(
                 .iter()
                 .map(|&w| admittance(net, &best.values, w))
                 .collect();
-            Plot::new()
-                .title(format!(
-                    "Admittance of the best device {}: magnitude",
-                    best.key
-                ))
-                .x_label("ω (rad/s)")
-                .y_label("|Y(jω)| (N m s/rad)")
-                .x_scale(Scale::Log10)
-                .y_scale(Scale::Log10)
-                .series(Series::line(
-                    "|Y|",
-                    w.clone(),
-                    y.iter().map(|c| c.norm()).collect(),
-                ))
-                .write_svg(&dir.join("admittance_magnitude.svg"))?;
-            Plot::new()
-                .title(format!("Admittance of the best device {}: phase", best.key))
-                .x_label("ω (rad/s)")
-                .y_label("arg Y(jω) (deg)")
-                .x_scale(Scale::Log10)
-                .series(Series::line(
-                    "arg Y",
-                    w,
-                    y.iter().map(|c| c.arg().to_degrees()).collect(),
-                ))
-                .write_svg(&dir.join("admittance_phase.svg"))?;
+            add(
+                "best_admittance_magnitude.svg",
+                Plot::new()
+                    .title(format!(
+                        "Admittance of the best device {}: magnitude",
+                        best.key
+                    ))
+                    .x_label("ω (rad/s)")
+                    .y_label("|Y(jω)| (N m s/rad)")
+                    .x_scale(Scale::Log10)
+                    .y_scale(Scale::Log10)
+                    .series(Series::line(
+                        "|Y|",
+                        w.clone(),
+                        y.iter().map(|c| c.norm()).collect(),
+                    )),
+            )?;
+            add(
+                "best_admittance_phase.svg",
+                Plot::new()
+                    .title(format!("Admittance of the best device {}: phase", best.key))
+                    .x_label("ω (rad/s)")
+                    .y_label("arg Y(jω) (deg)")
+                    .x_scale(Scale::Log10)
+                    .series(Series::line(
+                        "arg Y",
+                        w,
+                        y.iter().map(|c| c.arg().to_degrees()).collect(),
+                    )),
+            )?;
         }
     }
 
@@ -240,13 +252,15 @@ pub fn write_all(
             .filter_map(|&i| Some((all[i].psi_peak?, other(&all[i])?)))
             .unzip();
         let (ax, ay): (Vec<f64>, Vec<f64>) = pts.into_iter().unzip();
-        Plot::new()
-            .title(format!("Pareto set of (ψ_peak, {name})"))
-            .x_label("ψ_peak (rad)")
-            .y_label(name)
-            .series(Series::markers("feasible networks", ax, ay))
-            .series(Series::line_markers("Pareto set", fx, fy))
-            .write_svg(&dir.join(file))?;
+        add(
+            file,
+            Plot::new()
+                .title(format!("Pareto set of (ψ_peak, {name})"))
+                .x_label("ψ_peak (rad)")
+                .y_label(name)
+                .series(Series::markers("feasible networks", ax, ay))
+                .series(Series::line_markers("Pareto set", fx, fy)),
+        )?;
     }
-    Ok(())
+    Ok(files)
 }

@@ -2,6 +2,10 @@
 //! `jobs` threads or the global pool), each result appended to the JSON-lines store as it
 //! finishes, progress reported through [`Progress`] (one stage, `"networks"`, of as many
 //! units as networks to run).
+//!
+//! Threads are bounded ([`threads`]): `--jobs` above [`MAX_JOBS`] is refused; below it, a
+//! run starts at most one thread per network to run and at most [`JOBS_PER_CORE`] per core
+//! (more only share the cores and cost each its stack and model copies).
 
 use super::network::{NetworkResult, optimise_network};
 use super::settings::{SearchError, SearchSettings};
@@ -11,6 +15,30 @@ use crate::study::experiment::Experiment;
 use model_spec::series_parallel::Net;
 use rayon::prelude::*;
 use std::sync::Mutex;
+
+/// The largest `--jobs` accepted: far above any machine's useful parallelism for this work
+/// (each network is CPU-bound), low enough that a typo cannot exhaust the process's threads.
+pub const MAX_JOBS: usize = 256;
+
+/// Threads per available core a run may start at most.
+pub const JOBS_PER_CORE: usize = 4;
+
+/// The threads a run with `--jobs jobs` starts for `networks` networks on a machine with
+/// `cores` available cores: `jobs` capped at `networks` and at [`JOBS_PER_CORE`] × `cores`,
+/// at least 1. `jobs` itself must be 1 to [`MAX_JOBS`] (checked with the settings).
+pub fn threads(jobs: usize, networks: usize, cores: usize) -> usize {
+    jobs.min(networks).min(JOBS_PER_CORE * cores.max(1)).max(1)
+}
+
+/// Checks `--jobs`: 1 to [`MAX_JOBS`].
+pub fn check_jobs(jobs: Option<usize>) -> Result<(), SearchError> {
+    match jobs {
+        Some(j) if j == 0 || j > MAX_JOBS => Err(SearchError::Setting(format!(
+            "--jobs must be 1 to {MAX_JOBS} worker threads, got {j}"
+        ))),
+        _ => Ok(()),
+    }
+}
 
 /// Runs the networks of `settings`'s shard not in `done`, appending each result to `file`;
 /// returns the new results in enumeration order. A failed append is reported after the run
@@ -49,9 +77,11 @@ pub fn run_networks(
             })
             .collect()
     };
+    check_jobs(jobs)?;
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut results = match jobs {
         Some(j) => rayon::ThreadPoolBuilder::new()
-            .num_threads(j)
+            .num_threads(threads(j, todo.len(), cores))
             .build()
             .map_err(|e| SearchError::Setting(e.to_string()))?
             .install(work),
@@ -62,4 +92,21 @@ pub fn run_networks(
     }
     results.sort_by_key(|r| r.index);
     Ok(results)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn threads_are_capped_by_the_networks_and_the_cores() {
+        assert_eq!(threads(8, 3, 16), 3);
+        assert_eq!(threads(200, 1000, 2), 8);
+        assert_eq!(threads(2, 1000, 2), 2);
+        assert_eq!(threads(5, 0, 2), 1);
+        assert!(check_jobs(Some(0)).is_err());
+        assert!(check_jobs(Some(MAX_JOBS + 1)).is_err());
+        assert!(check_jobs(Some(MAX_JOBS)).is_ok());
+        assert!(check_jobs(None).is_ok());
+    }
 }

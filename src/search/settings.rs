@@ -112,20 +112,46 @@ pub struct Shard {
     pub count: usize,
 }
 
+/// The most shards a search may be split into: a million array tasks is beyond any cluster
+/// job, and the merge keeps one flag per shard.
+pub const MAX_SHARDS: usize = 1_000_000;
+
 impl Shard {
     /// The whole search.
     pub const ALL: Shard = Shard { index: 1, count: 1 };
 
-    /// Parses `I/N` with 1 ≤ I ≤ N.
-    pub fn parse(text: &str) -> Result<Shard, SearchError> {
-        let bad = || SearchError::Shard(text.to_string());
-        let (i, n) = text.split_once('/').ok_or_else(bad)?;
-        let index: usize = i.trim().parse().map_err(|_| bad())?;
-        let count: usize = n.trim().parse().map_err(|_| bad())?;
-        if count == 0 || index == 0 || index > count {
-            return Err(bad());
+    /// Shard `index` of `count`, checked: 1 ≤ index ≤ count ≤ [`MAX_SHARDS`]; the error
+    /// says which bound is broken.
+    pub fn new(index: usize, count: usize) -> Result<Shard, String> {
+        if count == 0 || count > MAX_SHARDS {
+            return Err(format!(
+                "the shard count must be 1 to {MAX_SHARDS}, got {count}"
+            ));
+        }
+        if index == 0 || index > count {
+            return Err(format!(
+                "the shard index must be 1 to the count {count}, got {index}"
+            ));
         }
         Ok(Shard { index, count })
+    }
+
+    /// Parses `I/N` with 1 ≤ I ≤ N ≤ [`MAX_SHARDS`].
+    pub fn parse(text: &str) -> Result<Shard, SearchError> {
+        let bad = |why: String| SearchError::Shard {
+            text: text.to_string(),
+            why,
+        };
+        let (i, n) = text
+            .split_once('/')
+            .ok_or_else(|| bad("not of the form I/N".into()))?;
+        let number = |s: &str| {
+            s.trim()
+                .parse::<usize>()
+                .map_err(|_| bad(format!("'{}' is not a whole number", s.trim())))
+        };
+        let (index, count) = (number(i)?, number(n)?);
+        Shard::new(index, count).map_err(bad)
     }
 
     /// Whether network number `i` (0-based, in enumeration order) is in this shard.
@@ -140,9 +166,14 @@ pub enum SearchError {
     /// `--max-elements` out of 1..=7.
     #[error("--max-elements must be between 1 and {MAX_ELEMENTS}, got {0}")]
     MaxElements(usize),
-    /// A shard that is not I/N with 1 ≤ I ≤ N.
-    #[error("--shard '{0}' is not I/N with 1 <= I <= N (e.g. 1/4)")]
-    Shard(String),
+    /// A shard that is not I/N with 1 ≤ I ≤ N ≤ [`MAX_SHARDS`].
+    #[error("--shard '{text}': {why} (expected I/N with 1 <= I <= N <= {MAX_SHARDS}, e.g. 1/4)")]
+    Shard {
+        /// The text given.
+        text: String,
+        /// What is wrong with it.
+        why: String,
+    },
     /// Any other bad setting.
     #[error("{0}")]
     Setting(String),
@@ -164,6 +195,17 @@ pub enum SearchError {
         /// 1-based column.
         column: usize,
         /// The parser's message.
+        why: String,
+    },
+    /// A result line that does not belong where it is (another enumeration or shard, or a
+    /// network given twice).
+    #[error("{}:{line}: {why}", path.display())]
+    BadLine {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// What is wrong.
         why: String,
     },
     /// A results file belongs to a search with other settings.

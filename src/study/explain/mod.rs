@@ -58,6 +58,14 @@ pub enum ExplainError {
         /// The state or parameter.
         name: String,
     },
+    /// A figure could not be drawn (a value it cannot show); nothing was written.
+    #[error("{file}: cannot draw the figure ({why}); no file was written")]
+    Figure {
+        /// The figure's file name.
+        file: String,
+        /// Why.
+        why: String,
+    },
     /// A file could not be written.
     #[error("{path}: {why}")]
     Io {

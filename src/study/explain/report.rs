@@ -8,7 +8,6 @@ use super::modes::ModalBreakdown;
 use crate::report::svg::{Dash, Plot, Scale, Series};
 use nalgebra::Complex;
 use std::fmt::Write as _;
-use std::path::Path;
 
 /// Frequencies of the admittance figures: 0.1 to 1000 Hz, 241 points log-spaced.
 pub fn frequencies() -> Vec<f64> {
@@ -36,15 +35,17 @@ pub struct Explained {
     pub admittance_at_mode: Complex<f64>,
 }
 
-fn io(path: &Path, e: impl std::fmt::Display) -> ExplainError {
-    ExplainError::Io {
-        path: path.display().to_string(),
+fn figure(name: &str, plot: &Plot) -> Result<(String, String), ExplainError> {
+    let svg = plot.to_svg().map_err(|e| ExplainError::Figure {
+        file: name.to_string(),
         why: e.to_string(),
-    }
+    })?;
+    Ok((name.to_string(), svg))
 }
 
-/// Writes the two admittance figures and one ψ(t)-by-mode figure per device.
-pub fn write_figures(dir: &Path, devices: &[Explained], window: f64) -> Result<(), ExplainError> {
+/// The two admittance figures and one ψ(t)-by-mode figure per device, as (file name, SVG
+/// text): drawn before anything is written, so a figure that cannot be drawn replaces no file.
+pub fn figures(devices: &[Explained], window: f64) -> Result<Vec<(String, String)>, ExplainError> {
     let f = frequencies();
     let mut mag = Plot::new()
         .title("Device admittance: magnitude")
@@ -74,10 +75,10 @@ pub fn write_figures(dir: &Path, devices: &[Explained], window: f64) -> Result<(
             phase = phase.vline(m.frequency_hz, Some(&label));
         }
     }
-    let p = dir.join("admittance_magnitude.svg");
-    mag.write_svg(&p).map_err(|e| io(&p, e))?;
-    let p = dir.join("admittance_phase.svg");
-    phase.write_svg(&p).map_err(|e| io(&p, e))?;
+    let mut files = vec![
+        figure("admittance_magnitude.svg", &mag)?,
+        figure("admittance_phase.svg", &phase)?,
+    ];
     for d in devices {
         let t: Vec<f64> = (0..=1000).map(|i| window * i as f64 / 1000.0).collect();
         let mut plot = Plot::new()
@@ -102,10 +103,12 @@ pub fn write_figures(dir: &Path, devices: &[Explained], window: f64) -> Result<(
                 .dash(Dash::Dashed),
             );
         }
-        let p = dir.join(format!("psi_modes_{}.svg", d.short.to_lowercase()));
-        plot.write_svg(&p).map_err(|e| io(&p, e))?;
+        files.push(figure(
+            &format!("psi_modes_{}.svg", d.short.to_lowercase()),
+            &plot,
+        )?);
     }
-    Ok(())
+    Ok(files)
 }
 
 fn pct(x: f64) -> String {

@@ -46,6 +46,12 @@ pub enum RobustError {
         "INFEASIBLE: no device met the robust constraints ({0}); the printed point is not an optimum"
     )]
     Infeasible(String),
+    /// The optimisation stopped on a budget (an evaluation cap or the work budget) before
+    /// its final stage converged; the best point found was printed and written, marked.
+    #[error(
+        "CUT SHORT: the robust optimisation stopped on its {0} before converging; the printed point is the best found, not a verified optimum"
+    )]
+    CutShort(String),
     /// The DP5 re-check of the reported optimum disagreed with the exact propagator.
     #[error(
         "the DP5 re-check disagrees with the exact propagator at V = {speed} m/s (relative deviation {deviation:.2e} > 1e-6)"

@@ -55,6 +55,9 @@ pub struct ScanVerdict {
     pub indicator_max: f64,
     /// Why the scan is incomplete, if it is.
     pub note: Option<String>,
+    /// Spectra the scan computed (its samples; Brent's few refinements not counted): its
+    /// share of the work budget.
+    pub spectra: usize,
 }
 
 impl ScanVerdict {
@@ -78,6 +81,7 @@ impl ScanVerdict {
             complete: false,
             indicator_max: f64::INFINITY,
             note: Some(why),
+            spectra: 0,
         }
     }
 }
@@ -104,6 +108,11 @@ pub struct DeviceEvaluation {
 }
 
 impl DeviceEvaluation {
+    /// Spectra its stability scans computed.
+    pub fn spectra(&self) -> usize {
+        self.margin_scan.spectra + self.degraded_scan.as_ref().map_or(0, |d| d.spectra)
+    }
+
     /// max(0, maxᵢ cᵢ).
     pub fn max_violation(&self) -> f64 {
         self.constraints.iter().fold(
@@ -174,6 +183,35 @@ impl Context {
             settings: settings.clone(),
         })
     }
+}
+
+/// The exact-propagation steps one [`evaluate`] of `model` (its current device values) costs:
+/// the solver's own step count n = ⌈T ‖B‖₁ / θ_max⌉ (B: A balanced) at every grid speed and
+/// the design speed. A speed whose matrix the propagator refuses costs nothing (it fails at
+/// once); a method other than exact propagation counts one step per response.
+pub fn exact_steps(model: &dyn GearModel, ctx: &Context) -> f64 {
+    let solver::Method::Exact(settings) = ctx.experiment.method else {
+        return (ctx.grid.len() + 1) as f64;
+    };
+    let window = ctx.experiment.window;
+    let speeds = ctx
+        .grid
+        .iter()
+        .copied()
+        .chain((!ctx.grid.contains(&ctx.design_speed)).then_some(ctx.design_speed));
+    let mut m = model.boxed_clone();
+    speeds
+        .map(|v| {
+            let steps: Result<f64, ModelError> = m.set("V", v).and_then(|()| {
+                crate::with_state_count!(m.state_count(), N => {
+                    let a = FixedLinear::<N>::of(m.as_ref())?.a;
+                    Ok(solver::ExactPropagator::new(&a, window, &settings)
+                        .map_or(0.0, |p| p.steps() as f64))
+                })
+            });
+            steps.unwrap_or(0.0)
+        })
+        .sum()
 }
 
 /// ψ's metrics of `model` at speed `v` (+∞ and unsettled if it cannot be computed: such a
@@ -322,6 +360,7 @@ pub fn scan(model: &dyn GearModel, range: (f64, f64), margin: f64, initial: usiz
                             .map(|&(_, g)| g)
                             .fold(f64::NEG_INFINITY, f64::max),
                         note: (!complete).then(|| s.status.to_string()),
+                        spectra: s.samples.len(),
                     }
                 }
                 Err(e) => ScanVerdict::failed(margin, e.to_string()),

@@ -2,12 +2,14 @@
 //! from the best of those; the best point ever evaluated (judged on the true constraints) is
 //! returned, then re-checked by DP5 at every grid speed.
 //!
-//! Status: [`RobustStatus::Infeasible`] when no evaluated point met every constraint;
-//! [`RobustStatus::CutShort`] when the final local stage stopped on its evaluation cap
-//! rather than on its tolerance; otherwise [`RobustStatus::Converged`].
+//! Status: [`RobustStatus::CutShort`] when the work budget
+//! ([`super::RobustSettings::step_budget`]) ran out (the evaluations past it were not run) or
+//! the final local stage stopped on its evaluation cap rather than on its tolerance;
+//! otherwise [`RobustStatus::Infeasible`] when no evaluated point met every constraint, else
+//! [`RobustStatus::Converged`].
 
 use super::RobustError;
-use super::objective::{Context, DeviceEvaluation, evaluate};
+use super::objective::{Context, DeviceEvaluation, evaluate, exact_steps};
 use crate::gear::model::GearModel;
 use crate::study::experiment::Experiment;
 use rand::{Rng, SeedableRng};
@@ -43,7 +45,8 @@ pub struct Bounded {
 pub enum RobustStatus {
     /// The final local stage met its tolerance at a feasible point.
     Converged,
-    /// Feasible, but the final local stage stopped on its evaluation cap.
+    /// Stopped on a budget: the work budget ran out, or the final local stage stopped on its
+    /// evaluation cap (the point may be infeasible: see `feasible`).
     CutShort,
     /// No evaluated point met every constraint.
     Infeasible,
@@ -53,7 +56,7 @@ impl std::fmt::Display for RobustStatus {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
             Self::Converged => "converged",
-            Self::CutShort => "CUT SHORT (evaluation cap reached)",
+            Self::CutShort => "CUT SHORT (work budget or evaluation cap reached)",
             Self::Infeasible => "INFEASIBLE",
         })
     }
@@ -97,8 +100,14 @@ pub struct RobustOptimum {
     pub status: RobustStatus,
     /// Each stage.
     pub stages: Vec<StageSummary>,
-    /// Evaluations over all stages.
+    /// Evaluations over all stages (those skipped past the work budget included).
     pub evaluations: usize,
+    /// Exact-propagation steps spent ([`super::objective::exact_steps`]).
+    pub exact_steps: f64,
+    /// Spectra the stability scans computed.
+    pub spectra: usize,
+    /// Whether the work budget ran out (evaluations past it were not run).
+    pub budget_exhausted: bool,
     /// The DP5 re-check.
     pub dp5: Dp5Check,
 }
@@ -109,6 +118,11 @@ struct RobustProblem<'a> {
     dampers: &'a [String],
     ctx: &'a Context,
     evaluations: usize,
+    /// Exact steps and scan spectra spent so far, and whether an evaluation was skipped for
+    /// the budget.
+    steps: f64,
+    spectra: usize,
+    budget_exhausted: bool,
     best: Option<(Vec<f64>, DeviceEvaluation)>,
     progress: &'a dyn Fn(usize),
 }
@@ -123,9 +137,26 @@ impl RobustProblem<'_> {
             .zip(x)
             .try_for_each(|(n, v)| self.model.set(n, *v));
         let e = match set {
-            Ok(()) => evaluate(self.model.as_ref(), self.dampers, self.ctx),
+            Ok(()) => {
+                let cost = exact_steps(self.model.as_ref(), self.ctx);
+                let budget = &self.ctx.settings;
+                if self.budget_exhausted
+                    || self.steps + cost > budget.step_budget
+                    || self.spectra >= budget.spectrum_budget
+                {
+                    // Past the budget nothing more is computed: the optimisers run out their
+                    // caps on these cheap answers and the result is cut short.
+                    self.budget_exhausted = true;
+                    infeasible_evaluation(self.ctx, "the work budget ran out before this point")
+                } else {
+                    self.steps += cost;
+                    let e = evaluate(self.model.as_ref(), self.dampers, self.ctx);
+                    self.spectra += e.spectra();
+                    e
+                }
+            }
             // A device the model rejects is infeasible, never optimal.
-            Err(_) => infeasible_evaluation(self.ctx),
+            Err(_) => infeasible_evaluation(self.ctx, "the model rejected the device values"),
         };
         if self.best.as_ref().is_none_or(|(_, b)| e.better_than(b)) {
             self.best = Some((x.to_vec(), e.clone()));
@@ -134,7 +165,7 @@ impl RobustProblem<'_> {
     }
 }
 
-fn infeasible_evaluation(ctx: &Context) -> DeviceEvaluation {
+fn infeasible_evaluation(ctx: &Context, why: &str) -> DeviceEvaluation {
     let none = |v| super::SpeedPoint {
         speed: v,
         psi_peak: f64::INFINITY,
@@ -146,7 +177,8 @@ fn infeasible_evaluation(ctx: &Context) -> DeviceEvaluation {
         crossings: Vec::new(),
         complete: false,
         indicator_max: f64::INFINITY,
-        note: Some("the model rejected the device values".into()),
+        note: Some(why.into()),
+        spectra: 0,
     };
     DeviceEvaluation {
         by_speed: ctx.grid.iter().map(|&v| none(v)).collect(),
@@ -215,6 +247,9 @@ pub fn robust_optimise(
         dampers,
         ctx,
         evaluations: 0,
+        steps: 0.0,
+        spectra: 0,
+        budget_exhausted: false,
         best: None,
         progress,
     };
@@ -315,7 +350,9 @@ pub fn robust_optimise(
         .best
         .clone()
         .ok_or_else(|| RobustError::Infeasible("nothing was evaluated".into()))?;
-    let status = if !evaluation.feasible {
+    let status = if problem.budget_exhausted {
+        RobustStatus::CutShort
+    } else if !evaluation.feasible {
         RobustStatus::Infeasible
     } else if matches!(r.status, Status::MaxEvaluations | Status::MaxIterations) {
         RobustStatus::CutShort
@@ -332,6 +369,9 @@ pub fn robust_optimise(
         status,
         stages,
         evaluations: problem.evaluations,
+        exact_steps: problem.steps,
+        spectra: problem.spectra,
+        budget_exhausted: problem.budget_exhausted,
         dp5,
     })
 }

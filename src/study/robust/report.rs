@@ -8,7 +8,6 @@ use crate::report::svg::{Plot, Series};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::io::Write;
-use std::path::Path;
 
 /// A device shown beside the robust optimum.
 #[derive(Debug, Clone)]
@@ -179,6 +178,12 @@ pub struct Document<'a, H: Serialize> {
     pub unstable_intervals: &'a [[f64; 2]],
     /// Evaluations used.
     pub evaluations: usize,
+    /// Exact-propagation steps spent by the optimisation.
+    pub exact_steps: f64,
+    /// Spectra its stability scans computed.
+    pub spectra: usize,
+    /// Whether its work budget ran out (then `status` is `cut_short`).
+    pub budget_exhausted: bool,
     /// The optimiser's stages.
     pub stages: &'a [StageSummary],
     /// The DP5 re-check.
@@ -204,6 +209,9 @@ pub fn document<'a, H: Serialize>(
         critical_speeds: &e.margin_scan.crossings,
         unstable_intervals: &e.margin_scan.unstable_intervals,
         evaluations: optimum.evaluations,
+        exact_steps: optimum.exact_steps,
+        spectra: optimum.spectra,
+        budget_exhausted: optimum.budget_exhausted,
         stages: &optimum.stages,
         dp5_check: &optimum.dp5,
         settings,
@@ -214,22 +222,16 @@ pub fn document<'a, H: Serialize>(
     }
 }
 
-/// Writes `value` as pretty JSON to `path`.
-pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), RobustError> {
-    let text = serde_json::to_string_pretty(value).map_err(|e| io_error(path, e))?;
-    std::fs::write(path, text + "\n").map_err(|e| io_error(path, e))
+/// `value` as pretty JSON and a newline (the text of `robust.json`).
+pub fn json_text<T: Serialize>(value: &T) -> Result<String, RobustError> {
+    serde_json::to_string_pretty(value)
+        .map(|t| t + "\n")
+        .map_err(|e| RobustError::Input(e.to_string()))
 }
 
-fn io_error(path: &Path, e: impl std::fmt::Display) -> RobustError {
-    RobustError::Io {
-        path: path.display().to_string(),
-        why: e.to_string(),
-    }
-}
-
-/// The figure: ψ_peak against speed for every device (points that could not be computed are
-/// left out), the design speed marked.
-pub fn write_figure(path: &Path, rows: &[&Compared], design_speed: f64) -> Result<(), RobustError> {
+/// The figure's SVG text: ψ_peak against speed for every device (points that could not be
+/// computed are left out), the design speed marked.
+pub fn figure_svg(rows: &[&Compared], design_speed: f64) -> Result<String, RobustError> {
     let mut plot = Plot::new()
         .title("Peak torsional angle over the roll-out")
         .x_label("V (m/s)")
@@ -247,5 +249,6 @@ pub fn write_figure(path: &Path, rows: &[&Compared], design_speed: f64) -> Resul
             plot.push_series(Series::line_markers(r.label.clone(), x, y));
         }
     }
-    plot.write_svg(path).map_err(|e| io_error(path, e))
+    plot.to_svg()
+        .map_err(|e| RobustError::Input(format!("the figure: {e}")))
 }

@@ -14,6 +14,17 @@ pub const MIN_SPEED: f64 = 0.1;
 /// relaxation rate V/σ makes exact propagation needlessly expensive.
 pub const MAX_SPEED: f64 = 1000.0;
 
+/// The default work budget in exact-propagation steps: ten times what the default problem
+/// (S2, 5–80 m/s, 10 speeds) spends on the shipped gear (7.0e6 steps; the whole run takes
+/// under a second); past it a run is cut short instead of running for minutes (more grid
+/// speeds, a wide speed range or a stiff gear cost more steps).
+pub const DEFAULT_STEP_BUDGET: f64 = 7e7;
+
+/// The default scan budget in spectra: ten times what the default problem's scans compute
+/// (43 196 on the shipped gear); a wide speed range makes each scan sample more (0.1–1000 m/s
+/// about 800 per evaluation against 45).
+pub const DEFAULT_SPECTRUM_BUDGET: usize = 450_000;
+
 /// Settings of a robust optimisation; [`RobustSettings::default`] documents every default.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobustSettings {
@@ -52,6 +63,14 @@ pub struct RobustSettings {
     /// Initial samples of each stability scan; default 8 (the scan's step control adds
     /// samples where the spectrum moves; its guarantee does not depend on this number).
     pub scan_initial_samples: usize,
+    /// Work budget of the optimisation, in exact-propagation steps over all its evaluations
+    /// ([`super::objective::exact_steps`]); default [`DEFAULT_STEP_BUDGET`]. An evaluation
+    /// that would exceed it is not run (it counts as infeasible) and the result is
+    /// `cut_short`.
+    pub step_budget: f64,
+    /// Work budget of the stability scans, in spectra computed over all evaluations; default
+    /// [`DEFAULT_SPECTRUM_BUDGET`]. Past it the run is cut short like past `step_budget`.
+    pub spectrum_budget: usize,
     /// Bounds of a spring parameter (N m/rad); default 1e3–1e8 (the single-speed optimiser's).
     pub spring_bounds: (f64, f64),
     /// Bounds of a damper parameter (N m s/rad); default 1e2–1e6.
@@ -76,6 +95,8 @@ impl Default for RobustSettings {
             nelder_mead_evaluations: 600,
             mesh_tolerance: 1e-4,
             scan_initial_samples: 8,
+            step_budget: DEFAULT_STEP_BUDGET,
+            spectrum_budget: DEFAULT_SPECTRUM_BUDGET,
             spring_bounds: (1e3, 1e8),
             damper_bounds: (1e2, 1e6),
             inerter_bounds: (1.0, 1e4),
@@ -168,6 +189,20 @@ impl RobustSettings {
                 "mesh tolerance",
                 self.mesh_tolerance,
                 "must be in (0, 1)",
+            ));
+        }
+        if !(self.step_budget.is_finite() && self.step_budget > 0.0) {
+            return Err(bad(
+                "step budget",
+                self.step_budget,
+                "must be a positive number of steps",
+            ));
+        }
+        if self.spectrum_budget == 0 {
+            return Err(bad(
+                "spectrum budget",
+                self.spectrum_budget,
+                "must be at least one spectrum",
             ));
         }
         if self.scan_initial_samples < 2 {
