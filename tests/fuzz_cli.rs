@@ -670,42 +670,7 @@ fn run(case: &Case) -> (Vec<String>, Result<Outcome, String>) {
         dir.join(format!("case{n}.out")),
         dir.join(format!("case{n}.err")),
     );
-    let start = Instant::now();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_shimmy"))
-        .args(&args)
-        .current_dir(&dir)
-        .stdin(Stdio::null())
-        .stdout(std::fs::File::create(&out_path).unwrap())
-        .stderr(std::fs::File::create(&err_path).unwrap())
-        .spawn()
-        .expect("the shimmy binary starts");
-    let mut cpu = None;
-    let status = loop {
-        // The CPU time before the child is reaped (after, /proc no longer has it).
-        if let Some(used) = cpu_time(child.id()) {
-            cpu = Some(used);
-        }
-        if let Some(status) = child.try_wait().unwrap() {
-            break Some(status);
-        }
-        let used = cpu_time(child.id()).unwrap_or_else(|| start.elapsed());
-        if used > TIME_LIMIT || start.elapsed() > WALL_LIMIT {
-            cpu = Some(used);
-            let _ = child.kill();
-            let _ = child.wait();
-            break None;
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    };
-    let elapsed = cpu.unwrap_or_else(|| start.elapsed());
-    let read =
-        |p: &Path| String::from_utf8_lossy(&std::fs::read(p).unwrap_or_default()).into_owned();
-    let outcome = Outcome {
-        code: status.and_then(|s| s.code()),
-        stdout: read(&out_path),
-        stderr: read(&err_path),
-        elapsed,
-    };
+    let (status, outcome) = spawn_bounded(&args, &dir, &out_path, &err_path);
     for p in [Some(out_path), Some(err_path), file].into_iter().flatten() {
         let _ = std::fs::remove_file(p);
     }
@@ -997,4 +962,514 @@ fn fuzz_device_expressions() {
 #[test]
 fn fuzz_spec_files() {
     fuzz("spec_files", 80, spec_file_case());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Issue 21, the output side: search stores and manifests (corrupt, foreign, duplicated lines),
+// `search merge`, `--shard`, `--jobs`, robust/explain option values and output-folder
+// collisions. Same bounds as above (CPU time per child, exit 0 or 2 with one `error:` line);
+// the oracle: a store that belongs to another search, or a line that is not this search's,
+// is refused; an invalid `--shard`/`--jobs` is refused naming it; no run changes a file it
+// did not write.
+
+/// Spawns the binary in `dir` with `args`, output to the two files, within [`TIME_LIMIT`] of
+/// CPU time (or [`WALL_LIMIT`]); the exit status (`None`: killed as a hang) and the outcome.
+fn spawn_bounded(
+    args: &[String],
+    dir: &Path,
+    out_path: &Path,
+    err_path: &Path,
+) -> (Option<std::process::ExitStatus>, Outcome) {
+    let start = Instant::now();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_shimmy"))
+        .args(args)
+        .current_dir(dir)
+        .stdin(Stdio::null())
+        .stdout(std::fs::File::create(out_path).unwrap())
+        .stderr(std::fs::File::create(err_path).unwrap())
+        .spawn()
+        .expect("the shimmy binary starts");
+    let mut cpu = None;
+    let status = loop {
+        // The CPU time before the child is reaped (after, /proc no longer has it).
+        if let Some(used) = cpu_time(child.id()) {
+            cpu = Some(used);
+        }
+        if let Some(status) = child.try_wait().unwrap() {
+            break Some(status);
+        }
+        let used = cpu_time(child.id()).unwrap_or_else(|| start.elapsed());
+        if used > TIME_LIMIT || start.elapsed() > WALL_LIMIT {
+            cpu = Some(used);
+            let _ = child.kill();
+            let _ = child.wait();
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    let elapsed = cpu.unwrap_or_else(|| start.elapsed());
+    let read =
+        |p: &Path| String::from_utf8_lossy(&std::fs::read(p).unwrap_or_default()).into_owned();
+    let outcome = Outcome {
+        code: status.and_then(|s| s.code()),
+        stdout: read(out_path),
+        stderr: read(err_path),
+        elapsed,
+    };
+    (status, outcome)
+}
+
+/// Runs `args` in a fresh folder made by `setup`; the outcome, or why it hung.
+fn run_in(setup: impl FnOnce(&Path), args: &[String]) -> Result<(PathBuf, Outcome), String> {
+    static COUNTER: AtomicUsize = AtomicUsize::new(0);
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let dir = scratch_dir().join(format!("out-case{n}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    setup(&dir);
+    let (o, e) = (dir.join(".stdout"), dir.join(".stderr"));
+    let (status, outcome) = spawn_bounded(args, &dir, &o, &e);
+    let _ = std::fs::remove_file(o);
+    let _ = std::fs::remove_file(e);
+    match status {
+        None => Err(format!(
+            "no result within {TIME_LIMIT:?} of CPU time or {WALL_LIMIT:?} (hang)"
+        )),
+        Some(_) => Ok((dir, outcome)),
+    }
+}
+
+/// The property every run has: no panic, within the bound, exit 0 or 2, and exit 2 with one
+/// `error:` line.
+fn well_behaved(o: &Outcome) -> Result<(), String> {
+    let err = o.stderr.trim_end();
+    if err.contains("panicked") || err.contains("RUST_BACKTRACE") {
+        return Err(format!("panic: {err}"));
+    }
+    if o.elapsed > TIME_LIMIT {
+        return Err(format!("took {:?}", o.elapsed));
+    }
+    match o.code {
+        Some(0) => Ok(()),
+        Some(2) if err.starts_with("error:") && err.lines().count() == 1 => Ok(()),
+        Some(2) => Err(format!("exit 2 without a one-line error: {err}")),
+        other => Err(format!("exit code {other:?} (stderr: {err})")),
+    }
+}
+
+/// Runs `strategy`'s cases through `check` (the seed and case scaling of [`fuzz`]).
+fn fuzz_cases<T: std::fmt::Debug>(
+    test: &str,
+    base: u32,
+    strategy: impl Strategy<Value = T>,
+    check: impl Fn(&T) -> Result<(), String>,
+) {
+    let seed = seed();
+    let mut bytes = [0u8; 32];
+    bytes[..8].copy_from_slice(&seed.to_le_bytes());
+    bytes[8..8 + test.len().min(24)].copy_from_slice(&test.as_bytes()[..test.len().min(24)]);
+    let config = Config {
+        cases: cases(base),
+        failure_persistence: None,
+        max_shrink_iters: 32,
+        ..Config::default()
+    };
+    let mut runner =
+        TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &bytes));
+    if let Err(e) = runner.run(&strategy, |case| check(&case).map_err(TestCaseError::fail)) {
+        panic!("fuzz_cli::{test} failed (SHIMMY_FUZZ_SEED={seed}): {e}");
+    }
+}
+
+fn strings(v: &[&str]) -> Vec<String> {
+    v.iter().map(|s| s.to_string()).collect()
+}
+
+/// A finished search of 1 element (3 networks), made once per test process.
+fn template_store() -> &'static Path {
+    static STORE: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    STORE.get_or_init(|| {
+        let dir = scratch_dir().join("template-store");
+        let _ = std::fs::remove_dir_all(&dir);
+        let status = Command::new(env!("CARGO_BIN_EXE_shimmy"))
+            .args(["search", "--max-elements", "1", "--quiet", "--out"])
+            .arg(&dir)
+            .stdout(Stdio::null())
+            .status()
+            .unwrap();
+        assert!(status.success(), "the template search runs");
+        dir
+    })
+}
+
+fn copy_store(to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for name in ["manifest.json", "search.jsonl"] {
+        std::fs::copy(template_store().join(name), to.join(name)).unwrap();
+    }
+}
+
+/// What is done to a copy of the template store.
+#[derive(Debug, Clone)]
+enum StoreEdit {
+    Intact,
+    DropManifest,
+    /// A manifest field set to another value (JSON text): a foreign search.
+    Field(&'static str, &'static str),
+    /// The manifest replaced by these bytes.
+    ManifestBytes(Vec<u8>),
+    /// One result line written twice.
+    DuplicateLine(usize),
+    /// One line's network index set to this (JSON text).
+    LineIndex(usize, &'static str),
+    /// One line's key changed.
+    LineKey(usize),
+    /// The results cut after this many bytes.
+    Truncate(usize),
+    /// These bytes appended to the results.
+    Append(Vec<u8>),
+}
+
+impl StoreEdit {
+    /// Whether the store no longer belongs to the template's search as it is.
+    fn foreign(&self) -> bool {
+        matches!(
+            self,
+            StoreEdit::DropManifest
+                | StoreEdit::Field(..)
+                | StoreEdit::DuplicateLine(_)
+                | StoreEdit::LineKey(_)
+        )
+    }
+
+    fn apply(&self, dir: &Path) {
+        let results = dir.join("search.jsonl");
+        let lines: Vec<String> = std::fs::read_to_string(&results)
+            .unwrap()
+            .lines()
+            .map(str::to_string)
+            .collect();
+        let write_lines = |ls: &[String]| {
+            std::fs::write(
+                &results,
+                ls.iter().map(|l| format!("{l}\n")).collect::<String>(),
+            )
+            .unwrap()
+        };
+        let edit_line = |i: usize, f: &dyn Fn(&mut serde_json::Value)| {
+            let mut ls = lines.clone();
+            let i = i % ls.len();
+            let mut v: serde_json::Value = serde_json::from_str(&ls[i]).unwrap();
+            f(&mut v);
+            ls[i] = v.to_string();
+            write_lines(&ls);
+        };
+        match self {
+            StoreEdit::Intact => {}
+            StoreEdit::DropManifest => std::fs::remove_file(dir.join("manifest.json")).unwrap(),
+            StoreEdit::Field(name, value) => {
+                let p = dir.join("manifest.json");
+                let mut m: serde_json::Value =
+                    serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
+                m[*name] = serde_json::from_str(value).unwrap();
+                std::fs::write(p, m.to_string()).unwrap();
+            }
+            StoreEdit::ManifestBytes(b) => std::fs::write(dir.join("manifest.json"), b).unwrap(),
+            StoreEdit::DuplicateLine(i) => {
+                let mut ls = lines.clone();
+                ls.push(lines[i % lines.len()].clone());
+                write_lines(&ls);
+            }
+            StoreEdit::LineIndex(i, to) => {
+                edit_line(*i, &|v| v["index"] = serde_json::from_str(to).unwrap())
+            }
+            StoreEdit::LineKey(i) => edit_line(*i, &|v| v["key"] = "P(k,k)".into()),
+            StoreEdit::Truncate(n) => {
+                let text = std::fs::read(&results).unwrap();
+                std::fs::write(&results, &text[..n % (text.len() + 1)]).unwrap();
+            }
+            StoreEdit::Append(b) => {
+                let mut text = std::fs::read(&results).unwrap();
+                text.extend_from_slice(b);
+                std::fs::write(&results, text).unwrap();
+            }
+        }
+    }
+}
+
+fn store_edit() -> impl Strategy<Value = StoreEdit> {
+    // Every value differs from the template's (max_elements 1, seed 0, starts 8, shard 1/1).
+    let field = prop::sample::select(vec![
+        ("shard_index", "0"),
+        ("shard_index", "2"),
+        ("shard_index", "18446744073709551615"),
+        ("shard_count", "0"),
+        ("shard_count", "2"),
+        ("shard_count", "1000001"),
+        ("shard_count", "1000000000000000"),
+        ("shard_count", "18446744073709551615"),
+        ("max_elements", "0"),
+        ("max_elements", "2"),
+        ("max_elements", "8"),
+        ("max_elements", "1000000000"),
+        ("seed", "1"),
+        ("starts", "9"),
+        ("shard_index", "-1"),
+        ("max_elements", "\"two\""),
+    ]);
+    prop_oneof![
+        Just(StoreEdit::Intact),
+        Just(StoreEdit::DropManifest),
+        field.prop_map(|(n, v)| StoreEdit::Field(n, v)),
+        prop::collection::vec(any::<u8>(), 0..64).prop_map(StoreEdit::ManifestBytes),
+        (0usize..3).prop_map(StoreEdit::DuplicateLine),
+        (
+            0usize..3,
+            prop::sample::select(vec![
+                "0",
+                "1",
+                "2",
+                "3",
+                "1000",
+                "18446744073709551615",
+                "-1"
+            ])
+        )
+            .prop_map(|(i, to)| StoreEdit::LineIndex(i, to)),
+        (0usize..3).prop_map(StoreEdit::LineKey),
+        any::<usize>().prop_map(StoreEdit::Truncate),
+        prop::collection::vec(any::<u8>(), 1..40).prop_map(StoreEdit::Append),
+    ]
+}
+
+#[test]
+fn fuzz_search_stores() {
+    let jobs = prop::sample::select(vec![None, Some("1"), Some("2"), Some("0"), Some("257")]);
+    let command = (any::<bool>(), any::<bool>(), 1u8..=2, jobs);
+    fuzz_cases(
+        "search_stores",
+        40,
+        (store_edit(), command),
+        |(edit, (merge, twice, max_elements, jobs))| {
+            let args: Vec<String> = if *merge {
+                let mut a = strings(&["search", "merge", "s", "--out", "m"]);
+                if *twice {
+                    a.push("s".into());
+                }
+                a
+            } else {
+                let mut a = strings(&["search", "--resume", "--out", "s", "--quiet"]);
+                a.extend(["--max-elements".to_string(), max_elements.to_string()]);
+                if let Some(j) = jobs {
+                    a.extend(["--jobs".to_string(), j.to_string()]);
+                }
+                a
+            };
+            let shown = format!("{edit:?}: {}", shell_line(&args));
+            let (dir, o) = run_in(
+                |d| {
+                    copy_store(&d.join("s"));
+                    edit.apply(&d.join("s"));
+                },
+                &args,
+            )
+            .map_err(|e| format!("{e}: {shown}"))?;
+            well_behaved(&o).map_err(|e| format!("{e}: {shown}"))?;
+            let bad_jobs = !*merge && matches!(jobs, Some("0") | Some("257"));
+            let must_refuse =
+                edit.foreign() || (*merge && *twice) || (!*merge && *max_elements != 1) || bad_jobs;
+            if must_refuse && o.code != Some(2) {
+                return Err(format!("accepted (exit {:?}): {shown}", o.code));
+            }
+            if bad_jobs && !o.stderr.contains("--jobs") {
+                return Err(format!("the error does not name --jobs: {}", o.stderr));
+            }
+            if matches!(edit, StoreEdit::Intact) && !must_refuse && o.code != Some(0) {
+                return Err(format!("an intact store refused: {}: {shown}", o.stderr));
+            }
+            let _ = std::fs::remove_dir_all(dir);
+            Ok(())
+        },
+    );
+}
+
+/// Text for `--shard`: I/N from interesting numbers, or something else.
+fn shard_text() -> impl Strategy<Value = String> {
+    let n = prop::sample::select(vec![
+        "0",
+        "1",
+        "2",
+        "3",
+        "999999",
+        "1000000",
+        "1000001",
+        "18446744073709551615",
+        "18446744073709551616",
+        "-1",
+        " 2",
+        "1e3",
+        "",
+    ]);
+    prop_oneof![
+        4 => (n.clone(), n).prop_map(|(i, c)| format!("{i}/{c}")),
+        1 => "[0-9/a-z -]{0,8}",
+    ]
+}
+
+/// The oracle's own reading of `--shard`: 1 ≤ I ≤ N ≤ 1 000 000 (the README's rule).
+fn shard_valid(text: &str) -> bool {
+    let Some((i, n)) = text.split_once('/') else {
+        return false;
+    };
+    match (i.trim().parse::<u128>(), n.trim().parse::<u128>()) {
+        (Ok(i), Ok(n)) => 1 <= i && i <= n && n <= 1_000_000,
+        _ => false,
+    }
+}
+
+#[test]
+fn fuzz_shard_and_jobs() {
+    let jobs = prop::sample::select(vec![
+        None,
+        Some("1"),
+        Some("3"),
+        Some("256"),
+        Some("257"),
+        Some("0"),
+        Some("1000000"),
+        Some("-2"),
+        Some("x"),
+    ]);
+    fuzz_cases(
+        "shard_and_jobs",
+        30,
+        (shard_text(), jobs),
+        |(shard, jobs)| {
+            let mut args = strings(&["search", "--max-elements", "1", "--out", "s", "--quiet"]);
+            args.push(format!("--shard={shard}"));
+            if let Some(j) = jobs {
+                args.push(format!("--jobs={j}"));
+            }
+            let shown = shell_line(&args);
+            let (dir, o) = run_in(|_| {}, &args).map_err(|e| format!("{e}: {shown}"))?;
+            well_behaved(&o).map_err(|e| format!("{e}: {shown}"))?;
+            let jobs_valid =
+                jobs.is_none_or(|j| j.parse::<u32>().is_ok_and(|j| (1..=256).contains(&j)));
+            let valid = shard_valid(shard) && jobs_valid;
+            match (valid, o.code) {
+                (true, Some(0)) => {}
+                (false, Some(2)) => {
+                    let named = (!shard_valid(shard) && o.stderr.contains("--shard"))
+                        || (!jobs_valid && o.stderr.contains("--jobs"));
+                    if !named {
+                        return Err(format!(
+                            "the error names neither option: {}: {shown}",
+                            o.stderr
+                        ));
+                    }
+                }
+                (v, c) => return Err(format!("valid = {v} but exit {c:?}: {}: {shown}", o.stderr)),
+            }
+            let _ = std::fs::remove_dir_all(dir);
+            Ok(())
+        },
+    );
+}
+
+/// Where `--out` points: a fresh folder, an existing file, a folder holding the user's file
+/// and a search store, or a nested path.
+#[derive(Debug, Clone, Copy)]
+enum OutTarget {
+    Fresh,
+    File,
+    Shared,
+    Nested,
+}
+
+#[test]
+fn fuzz_robust_explain_options_and_out() {
+    let value = |v: Vec<&'static str>| prop::option::of(prop::sample::select(v));
+    let options = (
+        value(vec!["0", "1", "2", "3", "201", "x", "-1"]),
+        value(vec![
+            "5:80", "50:60", "80:5", "0:10", "-5:5", "5:5", "1e400:2", "a:b", "40:90",
+        ]),
+        value(vec!["0", "0.02", "0.99", "1", "-0.1", "nan"]),
+        value(vec!["0.5", "1", "0", "1.5", "inf"]),
+    );
+    let target = prop::sample::select(vec![
+        OutTarget::Fresh,
+        OutTarget::File,
+        OutTarget::Shared,
+        OutTarget::Nested,
+    ]);
+    let command = prop::sample::select(vec!["robust s1", "robust s2", "explain", "explain s1"]);
+    fuzz_cases(
+        "robust_explain_options",
+        25,
+        (command, options, target),
+        |(command, (speeds, range, zeta, degraded), target)| {
+            let mut words = command.split(' ');
+            let sub = words.next().unwrap();
+            let mut args = vec![sub.to_string()];
+            if let Some(layout) = words.next() {
+                args.extend(["--layout".to_string(), layout.to_string()]);
+            }
+            if sub == "robust" {
+                args.push("--quiet".into());
+                for (opt, v) in [
+                    ("--speeds", speeds),
+                    ("--speed-range", range),
+                    ("--min-damping", zeta),
+                    ("--degraded", degraded),
+                ] {
+                    if let Some(v) = v {
+                        args.push(format!("{opt}={v}"));
+                    }
+                }
+            }
+            let out = match target {
+                OutTarget::Fresh => "o",
+                OutTarget::File => "taken.txt",
+                OutTarget::Shared => "shared",
+                OutTarget::Nested => "a/b/c",
+            };
+            args.extend(["--out".to_string(), out.to_string()]);
+            let shown = shell_line(&args);
+            let (dir, o) = run_in(
+                |d| {
+                    std::fs::write(d.join("taken.txt"), "mine\n").unwrap();
+                    copy_store(&d.join("shared"));
+                    std::fs::write(d.join("shared/precious.txt"), "x\n").unwrap();
+                },
+                &args,
+            )
+            .map_err(|e| format!("{e}: {shown}"))?;
+            well_behaved(&o).map_err(|e| format!("{e}: {shown}"))?;
+            // Nothing the run did not write has changed.
+            let same =
+                |p: &str, want: &[u8]| std::fs::read(dir.join(p)).ok().as_deref() == Some(want);
+            let template = |n: &str| std::fs::read(template_store().join(n)).unwrap();
+            if !same("taken.txt", b"mine\n")
+                || !same("shared/precious.txt", b"x\n")
+                || !same("shared/manifest.json", &template("manifest.json"))
+                || !same("shared/search.jsonl", &template("search.jsonl"))
+            {
+                return Err(format!("a file the run did not write changed: {shown}"));
+            }
+            if matches!(target, OutTarget::File) && o.code != Some(2) {
+                return Err(format!("--out naming a file accepted: {shown}"));
+            }
+            if o.code == Some(0) {
+                for n in std::fs::read_dir(dir.join(out)).unwrap() {
+                    let n = n.unwrap().file_name().to_string_lossy().into_owned();
+                    if n.contains(".tmp-") {
+                        return Err(format!("temporary file {n} left: {shown}"));
+                    }
+                }
+            }
+            let _ = std::fs::remove_dir_all(dir);
+            Ok(())
+        },
+    );
 }

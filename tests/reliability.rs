@@ -219,7 +219,9 @@ fn reproduce_marks_infeasible_rows() {
         ],
         Duration::from_secs(120),
     );
-    assert!(o.status.success(), "{}", stderr(&o));
+    // An infeasible case is a result that is not what was asked for: printed and written,
+    // marked, and exit code 2 (issue 21, finding 8).
+    assert_refused(&o, &["INFEASIBLE"]);
     let text = stdout(&o);
     let results: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
@@ -285,31 +287,34 @@ fn an_unwritable_out_fails_before_any_work() {
 }
 
 #[test]
-fn reproduce_replaces_the_out_folder_whole() {
+fn reproduce_replaces_only_its_own_files() {
+    // Issue 21, finding 1: `--out` used to be replaced whole, deleting whatever else it held.
     let dir = scratch("atomic");
     let out = dir.join("out");
     std::fs::create_dir_all(&out).unwrap();
-    std::fs::write(out.join("stale.txt"), "from an older run").unwrap();
+    std::fs::write(out.join("stale.txt"), "the user's own file").unwrap();
+    std::fs::write(out.join("results.json"), "old").unwrap();
     let o = shimmy_in(
         None,
         &["reproduce", "--quiet", "--out", out.to_str().unwrap()],
         Duration::from_secs(120),
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(out.join("results.json").is_file());
-    assert!(
-        !out.join("stale.txt").exists(),
-        "an old file survived beside the new results"
+    assert_ne!(
+        std::fs::read_to_string(out.join("results.json")).unwrap(),
+        "old"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("stale.txt")).unwrap(),
+        "the user's own file"
     );
     let leftovers: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .filter(|n| n != "out")
+        .chain(std::fs::read_dir(&out).unwrap())
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
         .collect();
-    assert!(
-        leftovers.is_empty(),
-        "temporary folders left: {leftovers:?}"
-    );
+    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -72,7 +72,7 @@ fn verdict(r: &StudyResults) -> Result<(), CliError> {
         return Err(CliError::Incomplete {
             what: "the study".into(),
             why: format!(
-                "no device met the constraints in {} (the rows show the least-violating point)",
+                "INFEASIBLE: no device met the constraints in {} (the rows so marked show the least-violating point)",
                 infeasible.join(", ")
             ),
         });

@@ -14,16 +14,17 @@ pub const MIN_SPEED: f64 = 0.1;
 /// relaxation rate V/σ makes exact propagation needlessly expensive.
 pub const MAX_SPEED: f64 = 1000.0;
 
-/// The default work budget in exact-propagation steps: ten times what the default problem
+/// The default work budget in exact-propagation steps: five times what the default problem
 /// (S2, 5–80 m/s, 10 speeds) spends on the shipped gear (7.0e6 steps; the whole run takes
-/// under a second); past it a run is cut short instead of running for minutes (more grid
-/// speeds, a wide speed range or a stiff gear cost more steps).
-pub const DEFAULT_STEP_BUDGET: f64 = 7e7;
+/// under a second), so that any run ends within a few seconds; past it a run is cut short
+/// instead of running for minutes (more grid speeds, a wide speed range or a stiff gear cost
+/// more steps).
+pub const DEFAULT_STEP_BUDGET: f64 = 3.5e7;
 
-/// The default scan budget in spectra: ten times what the default problem's scans compute
+/// The default scan budget in spectra: five times what the default problem's scans compute
 /// (43 196 on the shipped gear); a wide speed range makes each scan sample more (0.1–1000 m/s
 /// about 800 per evaluation against 45).
-pub const DEFAULT_SPECTRUM_BUDGET: usize = 450_000;
+pub const DEFAULT_SPECTRUM_BUDGET: usize = 220_000;
 
 /// Settings of a robust optimisation; [`RobustSettings::default`] documents every default.
 #[derive(Debug, Clone, PartialEq)]
