@@ -12,7 +12,7 @@
 //! - [`table`]: terminal and Markdown tables (laid out by `tabled`) comparing our results with
 //!   the paper's (its Tables 2 and 3) and a generic two-column comparison for other reported
 //!   numbers;
-//! - [`write`]: the one rule every output file is written by: atomically (temporary file and
+//! - [`write`](mod@write): the one rule every output file is written by: atomically (temporary file and
 //!   rename), replacing only the files the writer names, removing nothing.
 //!
 //! ```
