@@ -359,7 +359,7 @@ impl<const N: usize> ModalDecomposition<N> {
             }
             let sigma = l + C64::new(1e-12 * norm_b, 1e-12 * norm_b);
             // Two steps of inverse iteration (one is not enough: on the gear it leaves ~10 % of
-            // devices with residuals above 10⁻¹⁰, see tests/modal.rs).
+            // devices with residuals above 10⁻¹⁰, see tests/it/modal.rs).
             let singular = FallbackReason::IllConditioned {
                 condition: f64::INFINITY,
             };

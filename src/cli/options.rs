@@ -278,7 +278,7 @@ pub fn method(arg: MethodArg) -> Method {
     match arg {
         MethodArg::Exact => Method::default(),
         MethodArg::Dp5 => Method::Dp5(Dp5Settings::default()),
-        // 10 µs steps: RK4's error is then ~1e-10 of the response (see tests/fokker_solver.rs).
+        // 10 µs steps: RK4's error is then ~1e-10 of the response (see tests/it/fokker_solver.rs).
         MethodArg::Rk4 => Method::Rk4(Rk4Settings::with_step(1e-5).unwrap_or_default()),
     }
 }

@@ -1,9 +1,8 @@
 //! The solver on the Fokker 100 model: the three methods agree, and the default gear is stable.
 
+use crate::hand;
 use nalgebra::SVector;
 use shimmy::gear::GearParams;
-#[path = "common/hand.rs"]
-mod hand;
 
 use hand::{FokkerS1, FokkerS2};
 use solver::integrate::{Dp5Settings, Rk4Settings, integrate_dp5, integrate_rk4};

@@ -604,7 +604,7 @@ fn device_case() -> impl Strategy<Value = Case> {
 }
 
 /// The shipped spec file, the seed of the edited spec files.
-const SHIPPED_SPEC: &str = include_str!("../examples/specs/fokker100-s2.shimmy");
+const SHIPPED_SPEC: &str = include_str!("../../examples/specs/fokker100-s2.shimmy");
 
 fn spec_file_case() -> impl Strategy<Value = Case> {
     let edit = (0usize..4, any::<usize>(), any::<u8>(), 0usize..40);

@@ -1,6 +1,7 @@
 //! The generated Fokker 100 models against the hand-written reference (`tests/common/hand.rs`, typed
 //! from docs/model.md's equations independently of the spec and the macro).
 
+use crate::hand;
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -10,8 +11,6 @@ use shimmy::gear::{
     Fokker100S2Params,
 };
 use shimmy::gear::{GearParams, Layout};
-#[path = "common/hand.rs"]
-mod hand;
 use solver::{OdeModel, StateNames};
 
 /// Relative agreement demanded of every entry: both sides evaluate the same closed-form

@@ -5,8 +5,7 @@
 //! test asks for rounding; where it does not, the test asks for the residual documented for the
 //! set in PARAMETERS.md — never looser than 3 % on ψ_peak and 3 ms on t_settle.
 
-#[path = "common/paper_case.rs"]
-mod paper_case;
+use crate::paper_case;
 use paper_case::optimise;
 use shimmy::device_opt::Device;
 use shimmy::experiment::Experiment;

@@ -11,8 +11,7 @@
 //!   more than 1e-9 relative, each sample evaluated by the study's own exact-propagator path
 //!   (`Experiment::psi_of`, the metrics `shimmy optimise` judges every stage by).
 
-#[path = "common/paper_case.rs"]
-mod paper_case;
+use crate::paper_case;
 use paper_case::optimise;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -26,8 +25,7 @@ use shimmy::paper::{Case, T_SETTLE_MAX};
 use shimmy::study;
 use solver::optimise::MinimaxStatus;
 
-#[path = "common/inerter_chain.rs"]
-mod inerter_chain;
+use crate::inerter_chain;
 use inerter_chain::{InerterChain, InerterChainParams};
 
 /// Checks ∂A/∂p of every parameter of `model` against central differences of A.

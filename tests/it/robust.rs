@@ -7,8 +7,7 @@ use shimmy::gear::{GearParams, Layout};
 use shimmy::robust::RobustSettings;
 use std::process::{Command, Output};
 
-#[path = "common/hand.rs"]
-mod hand;
+use crate::hand;
 
 fn shimmy(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_shimmy"))

@@ -7,12 +7,11 @@
 //! the same arithmetic in different order, so they agree to a few ulps of A's largest
 //! entries (~1e7); 1e-12 leaves three decades of room and still catches any wrong term.
 
+use crate::hand;
 use shimmy::experiment::Experiment;
 use shimmy::gear::model::{Compiled, GearModel};
 use shimmy::gear::runtime::RuntimeGear;
 use shimmy::gear::{Fokker100S1, Fokker100S2, GearParams, Layout, preset};
-#[path = "common/hand.rs"]
-mod hand;
 use std::process::Command;
 
 const S1: &str = "spring(k) | damper(c)";
@@ -69,7 +68,7 @@ fn s1_and_s2_expressions_match_the_compiled_layouts() {
 
 /// model-spec's tests build the gear with its own copy (`model-spec/tests/fokker_layouts`,
 /// they cannot use this crate); this keeps that copy and the product's spec text equal.
-#[path = "../model-spec/tests/fokker_layouts/mod.rs"]
+#[path = "../../model-spec/tests/fokker_layouts/mod.rs"]
 mod fokker_layouts;
 
 #[test]

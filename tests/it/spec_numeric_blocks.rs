@@ -7,8 +7,7 @@
 use model_macros::model;
 use nalgebra::{SMatrix, SVector};
 
-#[path = "common/inerter_chain.rs"]
-mod inerter_chain;
+use crate::inerter_chain;
 use inerter_chain::{InerterChain, InerterChainParams};
 
 model! {

@@ -1,7 +1,7 @@
 //! The Fokker 100 gear (docs/model.md) built at run time with model-spec: the one copy of the
 //! gear that model-spec's tests share (they cannot use the root crate, whose spec text
 //! `src/gear/fokker100-device.shimmy` is the product's; the root test
-//! `tests/runtime_device.rs` checks that both give the same state matrix on S1 and S2).
+//! `tests/it/runtime_device.rs` checks that both give the same state matrix on S1 and S2).
 //!
 //! - [`fokker`]: the default/S1 (`inerter = false`) and S2 (`inerter = true`) layouts, every
 //!   parameter at 1.0 (tests pass their own values);

@@ -8,7 +8,7 @@
 //! c s, inerter b s²; parallel adds, series adds reciprocals) in series with k_ψ gives
 //! K_c = k_ψ K / (k_ψ + K), and the closed loop is ψ/M_z = G / (1 + G K_c).
 
-mod fokker_layouts;
+use crate::fokker_layouts;
 
 use fokker_layouts::{GEAR, device_value, fokker_device};
 use model_spec::expr::Sym;

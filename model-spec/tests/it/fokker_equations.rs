@@ -7,7 +7,7 @@ use model_spec::lagrange::System;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-mod fokker_layouts;
+use crate::fokker_layouts;
 use fokker_layouts::{NAMES, fokker};
 
 /// Symbols of the equations: (coordinate name, derivative order).

@@ -5,7 +5,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-mod fokker_layouts;
+use crate::fokker_layouts;
 use fokker_layouts::{NAMES, fokker};
 use model_spec::spec::{ElementKind, Spec, ex};
 

@@ -1,7 +1,7 @@
 //! Singular mass and damping matrices from devices: the change of coordinates, its labels,
 //! and extreme magnitudes.
 
-mod fokker_layouts;
+use crate::fokker_layouts;
 
 use model_spec::network::Device;
 use model_spec::spec::ex;

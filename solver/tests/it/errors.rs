@@ -1,6 +1,6 @@
 //! Bad input gives a typed error naming the item, and budgets give a status, never a panic or NaN.
 
-mod common;
+use crate::common;
 
 use common::Oscillator;
 use nalgebra::{SMatrix, SVector};

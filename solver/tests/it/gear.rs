@@ -1,7 +1,7 @@
 //! The whole chain on a private copy of the Fokker 100 gear (docs/model.md starting point): the
 //! response numbers docs/model.md reports for it, and the three methods' agreement.
 
-mod common;
+use crate::common;
 
 use common::Lti;
 use common::gear::{ALPHA, Gear, PSI};

@@ -5,7 +5,7 @@
 //! these inputs looped for ever inside `balance_parlett_reinsch`, so a regression fails here
 //! instead of hanging the test run.
 
-mod common;
+use crate::common;
 
 use std::sync::mpsc;
 use std::time::Duration;

@@ -1,6 +1,6 @@
 //! The three methods against analytic solutions, their convergence orders and their agreement.
 
-mod common;
+use crate::common;
 
 use common::{Oscillator, lag};
 use nalgebra::SVector;

@@ -1,6 +1,6 @@
 //! Response metrics against analytic oscillator and lag responses, for all three methods.
 
-mod common;
+use crate::common;
 
 use common::{Oscillator, bisect, lag};
 use nalgebra::SVector;

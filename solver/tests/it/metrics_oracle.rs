@@ -11,10 +11,9 @@
 //! Device parameters are log-uniform over the study's default bounds (src/study/device_opt.rs):
 //! k ∈ [10³, 10⁸] N m/rad, c ∈ [10², 10⁶] N m s/rad, b ∈ [1, 10⁴] kg m².
 
-#[path = "common/frozen_exact.rs"]
+#[path = "../common/frozen_exact.rs"]
 mod frozen_exact;
-#[path = "common/gear.rs"]
-mod gear;
+use crate::common::gear;
 
 use gear::{ALPHA, Gear, PSI};
 use nalgebra::SMatrix;

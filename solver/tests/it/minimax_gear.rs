@@ -4,8 +4,7 @@
 //! gradients against central differences of the piece values; the certified optima against
 //! seeded random samples evaluated by the independent exact propagator.
 
-#[path = "common/gear.rs"]
-mod gear;
+use crate::common::gear;
 
 use gear::{ALPHA, Gear, PSI};
 use nalgebra::SMatrix;

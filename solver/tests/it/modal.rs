@@ -2,8 +2,7 @@
 //! random devices of the hand-written Fokker gear (8-state S1, 9-state S2), the fallback on
 //! defective matrices, and bad input (non-finite, 1e±300 entries).
 
-#[path = "common/gear.rs"]
-mod gear;
+use crate::common::gear;
 
 use gear::{ALPHA, Gear, PSI};
 use nalgebra::{SMatrix, SVector};

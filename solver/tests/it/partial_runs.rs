@@ -1,7 +1,7 @@
 //! Integrations that stop early say so: the trajectory and the metrics carry a status other
 //! than `Completed` (step budget, step-size underflow, divergence), never a plain result.
 
-mod common;
+use crate::common;
 
 use common::Lti;
 use common::gear::{ALPHA, Gear, PSI};

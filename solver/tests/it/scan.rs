@@ -1,7 +1,7 @@
 //! The adaptive stability scan on synthetic matrices with known crossings, and on the hand
 //! Fokker copy against brute-force dense sampling.
 
-mod common;
+use crate::common;
 
 use common::gear::Gear;
 use nalgebra::SMatrix;

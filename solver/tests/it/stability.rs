@@ -1,6 +1,6 @@
 //! Eigenvalues, modes, critical speed and stability maps on systems with known spectra.
 
-mod common;
+use crate::common;
 
 use common::{Oscillator, companion3};
 use nalgebra::{Complex, SMatrix};
