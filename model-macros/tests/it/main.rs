@@ -2,4 +2,5 @@
 //! say what it checks), in one test binary.
 
 mod nonnegative;
+mod oscillator;
 mod ui;

@@ -1,5 +1,8 @@
-//! A valid spec compiles in a crate that depends only on model-macros, model-spec, nalgebra
-//! and solver, and its generated model behaves as m ẍ + c ẋ + k x = 0.
+//! A valid spec compiles and runs: its generated model behaves as m ẍ + c ẋ + k x = 0.
+//!
+//! An ordinary test module rather than a trybuild `pass` case: with only compile-fail cases,
+//! trybuild checks its cases (`cargo check`) instead of building and linking nalgebra,
+//! clarabel and solver a second time in its own target directory.
 
 use model_macros::model;
 use solver::{LinearModel, OdeModel, StateNames};
@@ -15,12 +18,16 @@ model! {
     initial { x = 0.1 }
 }
 
-fn main() {
+#[test]
+fn a_valid_spec_compiles_and_behaves_as_its_equation() {
     let model = Oscillator::new(OscillatorParams::default()).unwrap();
     assert_eq!(model.state_names(), ["x", "d_x"]);
     let a = LinearModel::state_matrix(&model);
     // Hand: ẍ = −(k/m) x − (c/m) ẋ.
-    assert_eq!((a[(0, 0)], a[(0, 1)], a[(1, 0)], a[(1, 1)]), (0.0, 1.0, -4.0, -0.2));
+    assert_eq!(
+        (a[(0, 0)], a[(0, 1)], a[(1, 0)], a[(1, 1)]),
+        (0.0, 1.0, -4.0, -0.2)
+    );
     let x = model.initial_state();
     let mut dx = nalgebra::SVector::<f64, 2>::zeros();
     OdeModel::rhs(&model, 0.0, &x, &mut dx);
