@@ -1,11 +1,7 @@
 //! On the linear Fokker 100 gear (the tests' hand copy), the Hopf speeds found by equilibrium
 //! continuation equal the stability scan's crossings.
 
-#[path = "common/gear.rs"]
-#[allow(dead_code)]
-mod gear;
-
-use gear::Gear;
+use crate::common::gear::Gear;
 use nalgebra::DMatrix;
 use solver::continuation::{
     EquilibriumEventKind, EquilibriumSettings, Location, ParamSystem, continue_equilibria,
