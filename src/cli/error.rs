@@ -50,9 +50,10 @@ pub enum CliError {
     /// A model that cannot be built, set or evaluated.
     #[error(transparent)]
     Model(#[from] ModelError),
-    /// A `--device` expression that does not derive.
+    /// A `--device` expression that does not derive (boxed: the error is large and travels in
+    /// every command's `Result`).
     #[error(transparent)]
-    Device(#[from] RuntimeGearError),
+    Device(Box<RuntimeGearError>),
     /// A `--device` expression that does not parse.
     #[error(transparent)]
     DeviceSyntax(#[from] Diagnostic),
@@ -150,4 +151,10 @@ impl CliError {
 #[allow(non_snake_case)]
 pub fn CliError(message: String) -> CliError {
     CliError::Other(message)
+}
+
+impl From<RuntimeGearError> for CliError {
+    fn from(e: RuntimeGearError) -> Self {
+        CliError::Device(Box::new(e))
+    }
 }

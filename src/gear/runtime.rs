@@ -71,16 +71,17 @@ pub enum RuntimeGearError {
     Spec {
         /// The device expression.
         expression: String,
-        /// The parser's error, located in the filled-in gear spec.
-        source: Diagnostic,
+        /// The parser's error, located in the filled-in gear spec (boxed, as for `Derive`).
+        source: Box<Diagnostic>,
     },
     /// The spec does not derive (e.g. a singular mass matrix).
     #[error("the gear with device '{expression}' does not derive: {source}")]
     Derive {
         /// The device expression.
         expression: String,
-        /// The derivation's error.
-        source: SpecError,
+        /// The derivation's error (boxed: `SpecError` is large, and this error travels in
+        /// every command's `Result`).
+        source: Box<SpecError>,
     },
     /// The derived model is not linear.
     #[error("the gear with device '{0}' is not linear")]
@@ -207,7 +208,7 @@ pub fn fokker_spec(device: &ParsedDevice) -> Result<Spec, RuntimeGearError> {
     }
     fokker_spec_with("Fokker100", &decls, &device.text).map_err(|source| RuntimeGearError::Spec {
         expression: device.text.clone(),
-        source,
+        source: Box::new(source),
     })
 }
 
@@ -273,7 +274,7 @@ impl RuntimeGear {
             },
             source => RuntimeGearError::Derive {
                 expression: expression.to_string(),
-                source,
+                source: Box::new(source),
             },
         })?;
         if !reduced.is_linear() {
