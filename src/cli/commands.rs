@@ -229,6 +229,9 @@ pub fn calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError>
     if let Some(n) = a.global {
         settings.least_squares = calibration::global_settings(n).map_err(CliError::from)?;
     }
+    if let Some(n) = a.max_evaluations {
+        settings.least_squares.max_evaluations = Some(n as usize);
+    }
     let bar = super::progress::Bar::new(a.quiet);
     let c = calibration::calibrate_with(&start, &exp, &settings, &bar).map_err(CliError::from)?;
     drop(bar);
@@ -245,6 +248,7 @@ pub fn calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError>
         ),
         provenance: CALIBRATION_PROVENANCE,
         status: c.status.clone(),
+        complete: c.converged,
         evaluations: c.evaluations,
         total_squared_misfit_start: calibration::total_squared_misfit(&c.start_fits),
         total_squared_misfit: calibration::total_squared_misfit(&c.fits),
@@ -257,9 +261,18 @@ pub fn calibrate(a: &CalibrateArgs, out: &mut dyn Write) -> Result<(), CliError>
         crate::report::write::write_atomic(path, (text + "\n").as_bytes())?;
     }
     if a.json {
-        return print_json(out, &report);
+        print_json(out, &report)?;
+    } else {
+        report.write_text(out)?;
     }
-    report.write_text(out)
+    if !report.complete {
+        // Printed (and written) marked; the exit code says it is not an identified set.
+        return Err(CliError::Incomplete {
+            what: "the calibration".to_string(),
+            why: format!("it stopped without converging ({})", report.status),
+        });
+    }
+    Ok(())
 }
 
 /// What `calibrate --write` files say about themselves.
@@ -275,6 +288,9 @@ pub struct CalibrateReport {
     pub provenance: &'static str,
     /// The least-squares run's status, iterations and evaluations, as reported.
     pub status: String,
+    /// Whether the run converged; `false` (printed INCOMPLETE, exit code 2) when it stopped on
+    /// a cap, so that the values are only the best point reached.
+    pub complete: bool,
     /// Residual evaluations used.
     pub evaluations: usize,
     /// Σ misfit² at the start.
@@ -320,7 +336,12 @@ impl CalibrateReport {
     pub fn write_text(&self, out: &mut dyn Write) -> Result<(), CliError> {
         write_line(
             out,
-            &format!("{} ({} evaluations)", self.status, self.evaluations),
+            &format!(
+                "{}{} ({} evaluations)",
+                if self.complete { "" } else { "INCOMPLETE: " },
+                self.status,
+                self.evaluations
+            ),
         )?;
         write_line(
             out,

@@ -260,6 +260,12 @@ pub struct CalibrateArgs {
     /// range) of at most N misfit evaluations before the Levenberg–Marquardt steps.
     #[arg(long, value_name = "N")]
     pub global: Option<usize>,
+    /// Stop the Levenberg–Marquardt stage once it has used N misfit evaluations (checked
+    /// between iterations, so one Jacobian's 2n + 1 evaluations may run past it; default
+    /// 100 (2n + 1) for n unknowns); a run stopped by this cap is printed marked INCOMPLETE and
+    /// exits with 2.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    pub max_evaluations: Option<u32>,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,

@@ -344,6 +344,10 @@ pub struct Calibration {
     pub fits: Vec<Fit>,
     /// The least-squares run's status, iterations and evaluations, as reported.
     pub status: String,
+    /// Whether the least-squares run met one of its convergence tests (gradient, step or cost);
+    /// `false` when it stopped on its iteration or evaluation cap or failed, so that the
+    /// parameters are only the best point reached.
+    pub converged: bool,
     /// Residual evaluations used.
     pub evaluations: usize,
     /// Singular values of the residual Jacobian at the result (identifiability).
@@ -474,6 +478,12 @@ pub fn calibrate_with(
         start_fits: fits(start, &settings.targets, experiment),
         fits: fits(&params, &settings.targets, experiment),
         status: format!("{:?} after {} iterations", r.status, r.iterations),
+        converged: matches!(
+            r.status,
+            optimise::LeastSquaresStatus::Gradient
+                | optimise::LeastSquaresStatus::Step
+                | optimise::LeastSquaresStatus::Cost
+        ),
         evaluations: r.evaluations,
         singular_values: r.singular_values,
     })

@@ -394,3 +394,31 @@ fn a_byte_order_mark_in_json_is_ignored() {
     assert!(o.status.success(), "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A calibration stopped by its evaluation cap is printed (and written) marked INCOMPLETE and
+/// exits with 2; the default run converges (step test after 7 iterations) and exits 0. Before
+/// the fix a capped run printed its status string only and exited 0.
+#[test]
+fn a_calibration_stopped_by_its_cap_exits_2_marked() {
+    let o = shimmy(&["calibrate", "--max-evaluations", "3", "--json", "--quiet"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("\"complete\": false"), "{out}");
+    assert!(
+        stderr(&o).contains("calibration is incomplete"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+
+    let o = shimmy(&["calibrate", "--max-evaluations", "3", "--quiet"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("INCOMPLETE: "));
+
+    let o = shimmy(&["calibrate", "--json", "--quiet"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("\"complete\": true"));
+
+    let o = shimmy(&["calibrate", "--max-evaluations", "0"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
