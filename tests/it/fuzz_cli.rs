@@ -22,7 +22,7 @@
 //!
 //! Seeded: the seed is `SHIMMY_FUZZ_SEED` (a u64; a fixed default otherwise, so CI is
 //! reproducible) and is printed with the failing case, as a shell command line to rerun.
-//! `SHIMMY_FUZZ_CASES` scales the number of cases (default 1.0 = 740 cases).
+//! `SHIMMY_FUZZ_CASES` scales the number of cases (default 1.0 = 905 cases).
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestError, TestRng, TestRunner};
