@@ -169,8 +169,15 @@ fn the_scan_reports_the_band_that_closes_again() {
     }
     assert_eq!(s["complete"], Value::Bool(true), "{s}");
     // Over 1:1e6 the band around 500 m/s is found too (the scan may stop at its evaluation
-    // cap; it must then say so).
-    let w = json(&["stability", "--speed-range", "1:1e6", "--json"]);
+    // cap; it must then say so, in the JSON it still prints and by exit code 2).
+    let o = shimmy(&["stability", "--speed-range", "1:1e6", "--json"]);
+    let w: Value = serde_json::from_slice(&o.stdout).expect("JSON, complete or not");
+    let expected_code = if w["complete"] == Value::Bool(true) {
+        0
+    } else {
+        2
+    };
+    assert_eq!(o.status.code(), Some(expected_code), "{w}");
     let found = w["unstable_intervals"]
         .as_array()
         .unwrap()
