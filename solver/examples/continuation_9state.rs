@@ -13,16 +13,9 @@ use solver::continuation::{
 use std::process::ExitCode;
 use std::time::Instant;
 
-fn rhs(x: &[f64], mu: f64, out: &mut [f64]) {
-    let r2 = x[0] * x[0] + x[1] * x[1];
-    let z = &x[2..];
-    out[0] = mu * x[0] - 2.0 * x[1] - r2 * x[0] + 0.1 * z[0] * x[1];
-    out[1] = 2.0 * x[0] + mu * x[1] - r2 * x[1] + 0.05 * z[6];
-    out[2] = -z[0] + x[0] * x[0];
-    for i in 1..7 {
-        out[2 + i] = -(1.0 + 0.5 * i as f64) * z[i] + 0.3 * z[i - 1];
-    }
-}
+#[path = "../benches/common/nine_state.rs"]
+mod nine_state;
+use nine_state::rhs;
 
 fn main() -> ExitCode {
     let intervals = match std::env::args().nth(1).map(|a| a.parse::<usize>()) {
